@@ -19,6 +19,7 @@
 #include "rebsim/results.h"
 #include "rebsim/spectrum.h"
 #include "rebsim/envelope.h"
+#include "rebsim/kurtogram.h"
 #include "rebsim/marker.h"
 #include "rebsim/order.h"
 #include "rebsim/plot.h"

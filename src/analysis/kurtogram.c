@@ -1,0 +1,512 @@
+/* Band selection: the fast kurtogram (Antoni 2007) and the STFT spectral kurtosis (Antoni 2006).
+ * Definitions, filters and conventions: include/rebsim/kurtogram.h.
+ * SPDX-License-Identifier: GPL-3.0-or-later */
+#include "rebsim/kurtogram.h"
+
+#include <assert.h>
+#include <fftw3.h>
+#include <limits.h>
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "analysis/analysis_internal.h"
+#include "core/error_internal.h"
+#include "core/fftw_lock.h"
+#include "rebsim/spectrum.h"
+
+#define NB 17   /* taps of the two-band filters h0, h1 */
+#define NT 25   /* taps of the three-band filters t_0..t_2 */
+#define SKIP 16 /* start-up samples of each node left out of its kurtosis */
+#define POWER_FLOOR 1e-30
+
+/* A complex sequence as two arrays. */
+typedef struct {
+    double *re, *im;
+} cbuf;
+
+struct reb_kurtogram {
+    reb_kurtogram_config cfg;
+    size_t rows;
+    size_t *row_off;     /* [rows + 1] start of each row in k_map */
+    size_t *row_nb;      /* [rows] bands per row */
+    double *row_level;   /* [rows] */
+    double *k_map;       /* all rows' kurtosis values */
+    double hr[2][NB], hi[2][NB];   /* h0, h1 */
+    double tr[3][NT], ti[3][NT];   /* t_0, t_1, t_2 */
+    double *xc;          /* [n] record minus its mean */
+    cbuf depth[REB_KURTOGRAM_MAX_LEVELS + 1]; /* node signal of each depth >= 1 */
+    size_t depth_len[REB_KURTOGRAM_MAX_LEVELS + 1];
+    cbuf tern;           /* [n / 3] three-band child */
+    double *hil;         /* [n] Hilbert transform (FFT in/out, in place with spec) */
+    fftw_complex *spec;  /* [n/2 + 1] */
+    fftw_plan fwd, inv;
+    double power_floor;  /* POWER_FLOOR x the record's mean square, for the current execute */
+};
+
+struct reb_sk {
+    reb_sk_config cfg;
+    double *w;           /* [window] Hann */
+    double *frame;       /* [window] fftw_malloc'ed */
+    fftw_complex *out;   /* [window/2 + 1] */
+    double *m2, *m4;     /* [window/2 + 1] accumulators */
+    fftw_plan plan;
+};
+
+/* ---- filter design (kurtogram.h) ---- */
+
+/* Linear-phase low-pass of `taps` (odd) coefficients: Hamming-windowed sinc of cut-off fc cycles
+ * per sample (the -6 dB point), scaled to unit DC gain (MATLAB fir1, scipy firwin). */
+static void lowpass_proto(double *p, size_t taps, double fc)
+{
+    const double mid = 0.5 * (double)(taps - 1);
+    double sum = 0.0;
+    for (size_t i = 0; i < taps; i++) {
+        double t = (double)i - mid;
+        double sinc = (t == 0.0) ? 2.0 * fc : sin(2.0 * REB__PI * fc * t) / (REB__PI * t);
+        double w = 0.54 - 0.46 * cos(2.0 * REB__PI * (double)i / (double)(taps - 1));
+        p[i] = sinc * w;
+        sum += p[i];
+    }
+    for (size_t i = 0; i < taps; i++) p[i] /= sum;
+}
+
+/* h[i] = p[i] exp(j 2 pi nu i): the prototype moved to the band centred at nu cycles per sample. */
+static void modulate(const double *p, size_t taps, double nu, double *hr, double *hi)
+{
+    for (size_t i = 0; i < taps; i++) {
+        double ph = 2.0 * REB__PI * nu * (double)i;
+        hr[i] = p[i] * cos(ph);
+        hi[i] = p[i] * sin(ph);
+    }
+}
+
+static void design_filters(reb_kurtogram *k)
+{
+    double p[NB], q[NT];
+    lowpass_proto(p, NB, 0.2);
+    lowpass_proto(q, NT, 0.4 / 3.0);
+    modulate(p, NB, 1.0 / 8.0, k->hr[0], k->hi[0]);
+    modulate(p, NB, 3.0 / 8.0, k->hr[1], k->hi[1]);
+    for (int b = 0; b < 3; b++) modulate(q, NT, 1.0 / 12.0 + b / 6.0, k->tr[b], k->ti[b]);
+}
+
+/* ---- filter and decimate: y[m] = sum_i h[i] s[D m + D - 1 - i], s[< 0] = 0 ---- */
+
+static size_t decimate_cplx(cbuf s, size_t n, const double *hr, const double *hi, size_t taps,
+                            size_t D, cbuf y)
+{
+    const size_t m_out = n / D;
+    for (size_t m = 0; m < m_out; m++) {
+        const size_t c = D * m + D - 1;
+        const size_t top = c + 1 < taps ? c + 1 : taps;
+        double ar = 0.0, ai = 0.0;
+        for (size_t i = 0; i < top; i++) {
+            const double sr = s.re[c - i], si = s.im[c - i];
+            ar += hr[i] * sr - hi[i] * si;
+            ai += hr[i] * si + hi[i] * sr;
+        }
+        y.re[m] = ar;
+        y.im[m] = ai;
+    }
+    return m_out;
+}
+
+/* Paper Eq. 5: K = <|c - <c>|^4> / <|c - <c>|^2>^2 - 2 over c[skip..n-1]. */
+static double kurt_cplx(const double *re, const double *im, size_t n, size_t skip, double floor_pow)
+{
+    if (n <= skip + 1) return 0.0;
+    const double *r = re + skip, *q = im + skip;
+    const size_t m = n - skip;
+    double mr = 0.0, mi = 0.0;
+    for (size_t i = 0; i < m; i++) {
+        mr += r[i];
+        mi += q[i];
+    }
+    mr /= (double)m;
+    mi /= (double)m;
+    double s2 = 0.0, s4 = 0.0;
+    for (size_t i = 0; i < m; i++) {
+        double a = r[i] - mr, b = q[i] - mi, p = a * a + b * b;
+        s2 += p;
+        s4 += p * p;
+    }
+    s2 /= (double)m;
+    s4 /= (double)m;
+    if (!(s2 > floor_pow)) return 0.0;
+    return s4 / (s2 * s2) - 2.0;
+}
+
+/* ---- configuration and object ---- */
+
+reb_kurtogram_config reb_kurtogram_config_default(size_t n, double fs_hz)
+{
+    reb_kurtogram_config c;
+    memset(&c, 0, sizeof c);
+    c.n = n;
+    c.fs_hz = fs_hz;
+    c.levels = 7;
+    return c;
+}
+
+unsigned reb_kurtogram_max_levels(size_t n)
+{
+    unsigned l2 = 0;
+    while (l2 < 63 && ((size_t)1 << (l2 + 1)) <= n) l2++;
+    if (l2 < 8) return 0;
+    unsigned m = l2 - 7;
+    return m > REB_KURTOGRAM_MAX_LEVELS ? REB_KURTOGRAM_MAX_LEVELS : m;
+}
+
+/* Row layout (kurtogram.h): row 0 = level 0; row 2k - 1 = dyadic level k (2^k bands); row 2k =
+ * the three-band split of the depth k - 1 nodes (3 2^(k-1) bands, level k - 1 + log2 3). */
+static size_t row_dyadic(unsigned depth) { return depth == 0 ? 0 : 2u * depth - 1u; }
+static size_t row_ternary(unsigned depth) { return 2u * depth + 2u; }
+
+int reb_kurtogram_create(reb_kurtogram **out, const reb_kurtogram_config *cfg)
+{
+    assert(out && cfg);
+    *out = NULL;
+    const reb_kurtogram_config *c = cfg;
+    if (!isfinite(c->fs_hz) || c->fs_hz <= 0.0)
+        return reb__error(REB_EINVAL, "kurtogram: sample rate %g Hz must be finite and > 0", c->fs_hz);
+    if (c->levels < 1 || c->levels > REB_KURTOGRAM_MAX_LEVELS)
+        return reb__error(REB_EINVAL, "kurtogram: levels %u is outside 1..%u", c->levels,
+                          REB_KURTOGRAM_MAX_LEVELS);
+    if (c->n > (size_t)INT_MAX)
+        return reb__error(REB_EINVAL, "kurtogram: record of %zu samples exceeds %d", c->n, INT_MAX);
+    if (c->n < ((size_t)1 << (c->levels + 7)))
+        return reb__error(REB_EINVAL, "kurtogram: %u levels need at least 2^%u = %zu samples (the record "
+                          "has %zu: at most %u levels)", c->levels, c->levels + 7,
+                          (size_t)1 << (c->levels + 7), c->n, reb_kurtogram_max_levels(c->n));
+    if (!isfinite(c->min_bw_hz) || c->min_bw_hz < 0.0 || !isfinite(c->f_lo_hz) || c->f_lo_hz < 0.0 ||
+        !isfinite(c->f_hi_hz) || c->f_hi_hz < 0.0)
+        return reb__error(REB_EINVAL, "kurtogram: selection limits must be finite and >= 0 (min_bw %g, "
+                          "f_lo %g, f_hi %g Hz)", c->min_bw_hz, c->f_lo_hz, c->f_hi_hz);
+    if (c->f_hi_hz > 0.0 && c->f_hi_hz <= c->f_lo_hz)
+        return reb__error(REB_EINVAL, "kurtogram: f_hi %g Hz must exceed f_lo %g Hz", c->f_hi_hz,
+                          c->f_lo_hz);
+
+    reb_kurtogram *k = calloc(1, sizeof *k);
+    if (!k) return reb__error(REB_ENOMEM, "out of memory (kurtogram)");
+    k->cfg = *c;
+    const unsigned L = c->levels;
+    const size_t n = c->n;
+    k->rows = 2u * L;
+    int rc = REB_ENOMEM;
+    k->row_off = reb__malloc_array(k->rows + 1, sizeof *k->row_off);
+    k->row_nb = reb__malloc_array(k->rows, sizeof *k->row_nb);
+    k->row_level = reb__malloc_array(k->rows, sizeof *k->row_level);
+    if (!k->row_off || !k->row_nb || !k->row_level) goto fail;
+    const double log2_3 = log2(3.0);
+    for (unsigned d = 0; d <= L; d++) {
+        k->row_nb[row_dyadic(d)] = (size_t)1 << d;
+        k->row_level[row_dyadic(d)] = (double)d;
+        if (d + 2 <= L) {
+            k->row_nb[row_ternary(d)] = (size_t)3 << d;
+            k->row_level[row_ternary(d)] = (double)d + log2_3;
+        }
+    }
+    k->row_off[0] = 0;
+    for (size_t r = 0; r < k->rows; r++) k->row_off[r + 1] = k->row_off[r] + k->row_nb[r];
+    k->k_map = reb__calloc_array(k->row_off[k->rows], sizeof *k->k_map);
+    k->xc = reb__malloc_array(n, sizeof *k->xc);
+    if (!k->k_map || !k->xc) goto fail;
+    size_t len = n;
+    for (unsigned d = 1; d <= L; d++) {
+        len /= 2;
+        k->depth_len[d] = len;
+        k->depth[d].re = reb__malloc_array(len, sizeof(double));
+        k->depth[d].im = reb__malloc_array(len, sizeof(double));
+        if (!k->depth[d].re || !k->depth[d].im) goto fail;
+    }
+    k->tern.re = reb__malloc_array(n / 3, sizeof(double));
+    k->tern.im = reb__malloc_array(n / 3, sizeof(double));
+    k->spec = fftw_malloc(reb_spectrum_len(n) * sizeof *k->spec);
+    k->hil = (double *)k->spec;
+    if (!k->tern.re || !k->tern.im || !k->spec) {
+        reb__error(REB_ENOMEM, "out of memory (kurtogram of %zu samples)", n);
+        goto fail;
+    }
+    reb__fftw_lock();
+    k->fwd = fftw_plan_dft_r2c_1d((int)n, k->hil, k->spec, FFTW_ESTIMATE);
+    k->inv = fftw_plan_dft_c2r_1d((int)n, k->spec, k->hil, FFTW_ESTIMATE);
+    reb__fftw_unlock();
+    if (!k->fwd || !k->inv) {
+        rc = reb__error(REB_EINTERNAL, "FFTW could not plan the Hilbert transform of %zu samples", n);
+        goto fail;
+    }
+    design_filters(k);
+    *out = k;
+    return REB_OK;
+fail:
+    reb_kurtogram_destroy(k);
+    return rc;
+}
+
+void reb_kurtogram_destroy(reb_kurtogram *k)
+{
+    if (!k) return;
+    reb__fftw_lock();
+    if (k->fwd) fftw_destroy_plan(k->fwd);
+    if (k->inv) fftw_destroy_plan(k->inv);
+    reb__fftw_unlock();
+    fftw_free(k->spec);
+    for (unsigned d = 0; d <= REB_KURTOGRAM_MAX_LEVELS; d++) {
+        free(k->depth[d].re);
+        free(k->depth[d].im);
+    }
+    free(k->tern.re);
+    free(k->tern.im);
+    free(k->xc);
+    free(k->k_map);
+    free(k->row_level);
+    free(k->row_nb);
+    free(k->row_off);
+    free(k);
+}
+
+/* ---- the tree ---- */
+
+/* The three-band split of the node (depth d, index p) whose signal is s[len]. */
+static void split3(reb_kurtogram *k, unsigned d, size_t p, cbuf s, size_t len)
+{
+    double *row = k->k_map + k->row_off[row_ternary(d)];
+    for (int b = 0; b < 3; b++) {
+        size_t m = decimate_cplx(s, len, k->tr[b], k->ti[b], NT, 3, k->tern);
+        row[3 * p + (size_t)b] = kurt_cplx(k->tern.re, k->tern.im, m, SKIP, k->power_floor);
+    }
+}
+
+/* Node (depth d, index p): its three-band split, then its two children, depth first. The node's
+ * own kurtosis was taken by its parent (or, at depth 0, from the analytic signal). */
+static void node(reb_kurtogram *k, unsigned d, size_t p, cbuf s, size_t len)
+{
+    const unsigned L = k->cfg.levels;
+    if (d + 2 <= L) split3(k, d, p, s, len);
+    if (d == L) return;
+    cbuf c = k->depth[d + 1];
+    double *row = k->k_map + k->row_off[row_dyadic(d + 1)];
+    for (int side = 0; side < 2; side++) {
+        size_t m = decimate_cplx(s, len, k->hr[side], k->hi[side], NB, 2, c);
+        if (side == 1) /* the folded upper half-band back to [0, 1/2): multiply by (-1)^m */
+            for (size_t i = 1; i < m; i += 2) {
+                c.re[i] = -c.re[i];
+                c.im[i] = -c.im[i];
+            }
+        row[2 * p + (size_t)side] = kurt_cplx(c.re, c.im, m, SKIP, k->power_floor);
+        node(k, d + 1, 2 * p + (size_t)side, c, m);
+    }
+}
+
+/* Level 0: kurtosis of the analytic signal xc + j H{xc} (Hilbert transform by FFT). */
+static double level0(reb_kurtogram *k)
+{
+    const size_t n = k->cfg.n, nb = reb_spectrum_len(n);
+    memcpy(k->hil, k->xc, n * sizeof *k->hil);
+    fftw_execute(k->fwd);
+    for (size_t i = 0; i < nb; i++) {
+        int edge = (i == 0) || (n % 2 == 0 && i == n / 2);
+        double re = k->spec[i][0], im = k->spec[i][1];
+        k->spec[i][0] = edge ? 0.0 : im; /* -j sgn(f) X */
+        k->spec[i][1] = edge ? 0.0 : -re;
+    }
+    fftw_execute(k->inv);
+    const double inv_n = 1.0 / (double)n;
+    for (size_t i = 0; i < n; i++) k->hil[i] *= inv_n;
+    return kurt_cplx(k->xc, k->hil, n, SKIP, k->power_floor);
+}
+
+static void band_of(const reb_kurtogram *k, size_t row, size_t band, reb_kurtogram_band *b)
+{
+    const size_t nb = k->row_nb[row];
+    b->row = row;
+    b->band = band;
+    b->level = k->row_level[row];
+    b->bw_hz = 0.5 * k->cfg.fs_hz / (double)nb;
+    b->lo_hz = (double)band * b->bw_hz;
+    b->hi_hz = (double)(band + 1) * b->bw_hz;
+    b->fc_hz = 0.5 * (b->lo_hz + b->hi_hz);
+    b->kurtosis = k->k_map[k->row_off[row] + band];
+}
+
+int reb_kurtogram_execute(reb_kurtogram *k, const double *x, reb_kurtogram_band *best)
+{
+    assert(k && x);
+    const size_t n = k->cfg.n;
+    int rc = reb__check_finite(x, n, "kurtogram input");
+    if (rc) return rc;
+    double mean = 0.0;
+    for (size_t i = 0; i < n; i++) mean += x[i];
+    mean /= (double)n;
+    double ms = 0.0;
+    for (size_t i = 0; i < n; i++) {
+        k->xc[i] = x[i] - mean;
+        ms += k->xc[i] * k->xc[i];
+    }
+    k->power_floor = POWER_FLOOR * ms / (double)n;
+    k->k_map[0] = level0(k);
+    /* The tree starts from the analytic signal (kurtogram.h): no negative-frequency image leaks
+     * into the bands at DC and at Nyquist. */
+    cbuf z = {k->xc, k->hil};
+    node(k, 0, 0, z, n);
+
+    const double fhi = k->cfg.f_hi_hz > 0.0 ? k->cfg.f_hi_hz : 0.5 * k->cfg.fs_hz;
+    int found = 0;
+    reb_kurtogram_band top, b;
+    memset(&top, 0, sizeof top);
+    for (size_t r = 0; r < k->rows; r++)
+        for (size_t j = 0; j < k->row_nb[r]; j++) {
+            band_of(k, r, j, &b);
+            /* Edges are multiples of fs / 2^(levels+1) / 3: compare with a relative slack. */
+            const double eps = 1e-9 * k->cfg.fs_hz;
+            if (b.bw_hz + eps < k->cfg.min_bw_hz || b.lo_hz + eps < k->cfg.f_lo_hz || b.hi_hz > fhi + eps)
+                continue;
+            if (!found || b.kurtosis > top.kurtosis) top = b;
+            found = 1;
+        }
+    if (best) *best = top;
+    if (!found)
+        return reb__error(REB_ENODATA, "kurtogram: no band at least %g Hz wide lies within %g..%g Hz",
+                          k->cfg.min_bw_hz, k->cfg.f_lo_hz, fhi);
+    return REB_OK;
+}
+
+size_t reb_kurtogram_rows(const reb_kurtogram *k) { return k->rows; }
+double reb_kurtogram_row_level(const reb_kurtogram *k, size_t row)
+{
+    assert(row < k->rows);
+    return k->row_level[row];
+}
+size_t reb_kurtogram_row_bands(const reb_kurtogram *k, size_t row)
+{
+    assert(row < k->rows);
+    return k->row_nb[row];
+}
+const double *reb_kurtogram_row(const reb_kurtogram *k, size_t row)
+{
+    assert(row < k->rows);
+    return k->k_map + k->row_off[row];
+}
+const reb_kurtogram_config *reb_kurtogram_config_get(const reb_kurtogram *k) { return &k->cfg; }
+
+int reb_kurtogram_band_get(const reb_kurtogram *k, size_t row, size_t band, reb_kurtogram_band *b)
+{
+    assert(k && b);
+    if (row >= k->rows || band >= k->row_nb[row])
+        return reb__error(REB_ERANGE, "kurtogram: band %zu of row %zu does not exist", band, row);
+    band_of(k, row, band, b);
+    return REB_OK;
+}
+
+size_t reb_kurtogram_grid_cols(const reb_kurtogram *k) { return (size_t)3 << k->cfg.levels; }
+
+void reb_kurtogram_grid(const reb_kurtogram *k, double *grid)
+{
+    assert(k && grid);
+    const size_t cols = reb_kurtogram_grid_cols(k);
+    for (size_t r = 0; r < k->rows; r++) {
+        const size_t nb = k->row_nb[r];
+        const double *row = k->k_map + k->row_off[r];
+        /* cols is a multiple of nb: 3 2^L / 2^k or 3 2^L / (3 2^j) */
+        for (size_t c = 0; c < cols; c++) grid[r * cols + c] = row[c * nb / cols];
+    }
+}
+
+/* ---- STFT spectral kurtosis ---- */
+
+reb_sk_config reb_sk_config_default(size_t n, double fs_hz, size_t window)
+{
+    reb_sk_config c;
+    memset(&c, 0, sizeof c);
+    c.n = n;
+    c.fs_hz = fs_hz;
+    c.window = window;
+    c.hop = window / 4 ? window / 4 : 1;
+    return c;
+}
+
+int reb_sk_create(reb_sk **out, const reb_sk_config *cfg)
+{
+    assert(out && cfg);
+    *out = NULL;
+    const reb_sk_config *c = cfg;
+    if (!isfinite(c->fs_hz) || c->fs_hz <= 0.0)
+        return reb__error(REB_EINVAL, "spectral kurtosis: sample rate %g Hz must be finite and > 0", c->fs_hz);
+    if (c->window < 4 || c->window > (size_t)INT_MAX)
+        return reb__error(REB_EINVAL, "spectral kurtosis: window %zu is outside 4..%d", c->window, INT_MAX);
+    if (c->n < c->window)
+        return reb__error(REB_EINVAL, "spectral kurtosis: record of %zu samples is shorter than the window %zu",
+                          c->n, c->window);
+    if (c->hop < 1 || c->hop > c->window)
+        return reb__error(REB_EINVAL, "spectral kurtosis: hop %zu is outside 1..%zu", c->hop, c->window);
+    reb_sk *s = calloc(1, sizeof *s);
+    if (!s) return reb__error(REB_ENOMEM, "out of memory (spectral kurtosis)");
+    s->cfg = *c;
+    const size_t nb = reb_spectrum_len(c->window);
+    s->w = reb__malloc_array(c->window, sizeof *s->w);
+    s->frame = fftw_malloc(c->window * sizeof *s->frame);
+    s->out = fftw_malloc(nb * sizeof *s->out);
+    s->m2 = reb__malloc_array(nb, sizeof *s->m2);
+    s->m4 = reb__malloc_array(nb, sizeof *s->m4);
+    if (!s->w || !s->frame || !s->out || !s->m2 || !s->m4) {
+        reb_sk_destroy(s);
+        return reb__error(REB_ENOMEM, "out of memory (spectral kurtosis, window %zu)", c->window);
+    }
+    (void)reb_window_fill(REB_WINDOW_HANN, s->w, c->window);
+    reb__fftw_lock();
+    s->plan = fftw_plan_dft_r2c_1d((int)c->window, s->frame, s->out, FFTW_ESTIMATE);
+    reb__fftw_unlock();
+    if (!s->plan) {
+        reb_sk_destroy(s);
+        return reb__error(REB_EINTERNAL, "FFTW could not plan a transform of %zu samples", c->window);
+    }
+    *out = s;
+    return REB_OK;
+}
+
+void reb_sk_destroy(reb_sk *s)
+{
+    if (!s) return;
+    reb__fftw_lock();
+    if (s->plan) fftw_destroy_plan(s->plan);
+    reb__fftw_unlock();
+    fftw_free(s->frame);
+    fftw_free(s->out);
+    free(s->w);
+    free(s->m2);
+    free(s->m4);
+    free(s);
+}
+
+int reb_sk_execute(reb_sk *s, const double *x, double *sk, size_t *n_frames)
+{
+    assert(s && x && sk);
+    const reb_sk_config *c = &s->cfg;
+    int rc = reb__check_finite(x, c->n, "spectral kurtosis input");
+    if (rc) return rc;
+    const size_t nb = reb_spectrum_len(c->window), frames = 1 + (c->n - c->window) / c->hop;
+    double mean = 0.0;
+    for (size_t i = 0; i < c->n; i++) mean += x[i];
+    mean /= (double)c->n;
+    memset(s->m2, 0, nb * sizeof *s->m2);
+    memset(s->m4, 0, nb * sizeof *s->m4);
+    for (size_t f = 0; f < frames; f++) {
+        const double *seg = x + f * c->hop;
+        for (size_t i = 0; i < c->window; i++) s->frame[i] = (seg[i] - mean) * s->w[i];
+        fftw_execute(s->plan);
+        for (size_t j = 0; j < nb; j++) {
+            double p = s->out[j][0] * s->out[j][0] + s->out[j][1] * s->out[j][1];
+            s->m2[j] += p;
+            s->m4[j] += p * p;
+        }
+    }
+    double top = 0.0;
+    for (size_t j = 0; j < nb; j++) top = fmax(top, s->m2[j]);
+    for (size_t j = 0; j < nb; j++) {
+        double m2 = s->m2[j] / (double)frames, m4 = s->m4[j] / (double)frames;
+        sk[j] = (s->m2[j] > POWER_FLOOR * top && m2 > 0.0) ? m4 / (m2 * m2) - 2.0 : 0.0;
+    }
+    if (n_frames) *n_frames = frames;
+    return REB_OK;
+}
