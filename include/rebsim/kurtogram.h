@@ -42,9 +42,11 @@
  * nb = 3 2^(k - log2 3) bands (the ternary rows), band b spanning [b, b + 1) fs_hz / (2 nb) Hz.
  * The chosen band is the cell of largest K (first in row order, then band order, on a tie),
  * among the bands at least min_bw_hz wide and inside [f_lo_hz, f_hi_hz].
- * Cost: the filters are evaluated only at the kept samples, so each tree level costs about 17
- * (two-band split) + 25 (three-band split) complex multiply-adds per input sample, plus one real
- * FFT pair of n for the analytic signal; memory about 48 bytes per sample.
+ * Cost: the filters are evaluated only at the kept samples, and the children of a split share
+ * their prototype (h1[i] = h0[i] j^i, t_k[i] = t_0[i] exp(j pi k i / 3)), so one pass makes all of
+ * them: each tree level costs about 8.5 (two-band) + 8.3 (three-band) complex multiply-adds per
+ * input sample, plus one real FFT pair of n for the analytic signal; memory about 64 bytes per
+ * sample.
  *
  * ---- STFT spectral kurtosis (J. Antoni, "The spectral kurtosis: a useful tool for
  * characterising non-stationary signals", MSSP 20 (2006) 282-307, Eq. 17) ----

@@ -32,12 +32,11 @@ struct reb_kurtogram {
     size_t *row_nb;      /* [rows] bands per row */
     double *row_level;   /* [rows] */
     double *k_map;       /* all rows' kurtosis values */
-    double hr[2][NB], hi[2][NB];   /* h0, h1 */
-    double tr[3][NT], ti[3][NT];   /* t_0, t_1, t_2 */
+    double hr[NB], hi[NB];         /* h0 (h1 follows from it, see split2) */
+    double tr[NT], ti[NT];         /* t_0 (t_1, t_2 follow from it, see split3) */
     double *xc;          /* [n] record minus its mean */
-    cbuf depth[REB_KURTOGRAM_MAX_LEVELS + 1]; /* node signal of each depth >= 1 */
-    size_t depth_len[REB_KURTOGRAM_MAX_LEVELS + 1];
-    cbuf tern;           /* [n / 3] three-band child */
+    cbuf depth[REB_KURTOGRAM_MAX_LEVELS + 1][2]; /* the two children made at each depth >= 1 */
+    cbuf tern[3];        /* [n / 3] the three-band children of one node */
     double *hil;         /* [n] Hilbert transform (FFT in/out, in place with spec) */
     fftw_complex *spec;  /* [n/2 + 1] */
     fftw_plan fwd, inv;
@@ -86,28 +85,80 @@ static void design_filters(reb_kurtogram *k)
     double p[NB], q[NT];
     lowpass_proto(p, NB, 0.2);
     lowpass_proto(q, NT, 0.4 / 3.0);
-    modulate(p, NB, 1.0 / 8.0, k->hr[0], k->hi[0]);
-    modulate(p, NB, 3.0 / 8.0, k->hr[1], k->hi[1]);
-    for (int b = 0; b < 3; b++) modulate(q, NT, 1.0 / 12.0 + b / 6.0, k->tr[b], k->ti[b]);
+    modulate(p, NB, 1.0 / 8.0, k->hr, k->hi);
+    modulate(q, NT, 1.0 / 12.0, k->tr, k->ti);
 }
 
-/* ---- filter and decimate: y[m] = sum_i h[i] s[D m + D - 1 - i], s[< 0] = 0 ---- */
+/* ---- filter and decimate: y[m] = sum_i h[i] s[D m + D - 1 - i], s[< 0] = 0 ----
+ * The children of one split share their input samples and their prototype, so all of them are made
+ * in one pass: h1[i] = h0[i] j^i, hence with A_r = sum over i = r (mod 4) of h0[i] s[c - i],
+ *    y_lo = A0 + A1 + A2 + A3,   y_hi = A0 + j A1 - A2 - j A3;
+ * and t_k[i] = t_0[i] w^(k i), w = exp(j pi / 3), hence with B_r over i = r (mod 6),
+ *    y_k = sum_r w^(k r) B_r.
+ * A split then costs one complex multiply-add per tap and output sample instead of one per child. */
 
-static size_t decimate_cplx(cbuf s, size_t n, const double *hr, const double *hi, size_t taps,
-                            size_t D, cbuf y)
+/* The partial sums A_r (mod 4) of one output at c over taps [0, top); top == NB in the steady
+ * state, where the constant bound lets the compiler unroll the taps and keep the sums in registers. */
+static inline void sums4(cbuf s, size_t c, size_t top, const double *hr, const double *hi, double *ar,
+                         double *ai)
 {
-    const size_t m_out = n / D;
+    for (size_t i = 0; i < top; i++) {
+        const double sr = s.re[c - i], si = s.im[c - i];
+        ar[i & 3] += hr[i] * sr - hi[i] * si;
+        ai[i & 3] += hr[i] * si + hi[i] * sr;
+    }
+}
+
+static inline void sums6(cbuf s, size_t c, size_t top, const double *hr, const double *hi, double *br,
+                         double *bi)
+{
+    for (size_t i = 0; i < top; i++) {
+        const double sr = s.re[c - i], si = s.im[c - i];
+        br[i % 6] += hr[i] * sr - hi[i] * si;
+        bi[i % 6] += hr[i] * si + hi[i] * sr;
+    }
+}
+
+static size_t split2(cbuf s, size_t n, const double *hr, const double *hi, cbuf lo, cbuf up)
+{
+    const size_t m_out = n / 2;
     for (size_t m = 0; m < m_out; m++) {
-        const size_t c = D * m + D - 1;
-        const size_t top = c + 1 < taps ? c + 1 : taps;
-        double ar = 0.0, ai = 0.0;
-        for (size_t i = 0; i < top; i++) {
-            const double sr = s.re[c - i], si = s.im[c - i];
-            ar += hr[i] * sr - hi[i] * si;
-            ai += hr[i] * si + hi[i] * sr;
+        const size_t c = 2 * m + 1;
+        double ar[4] = {0, 0, 0, 0}, ai[4] = {0, 0, 0, 0};
+        if (c + 1 >= NB) sums4(s, c, NB, hr, hi, ar, ai);
+        else sums4(s, c, c + 1, hr, hi, ar, ai);
+        lo.re[m] = (ar[0] + ar[1]) + (ar[2] + ar[3]);
+        lo.im[m] = (ai[0] + ai[1]) + (ai[2] + ai[3]);
+        /* (-1)^m brings the upper half-band, folded to negative frequencies, back to [0, 1/2) */
+        const double sg = (m & 1) ? -1.0 : 1.0;
+        up.re[m] = sg * ((ar[0] - ar[2]) - (ai[1] - ai[3]));
+        up.im[m] = sg * ((ai[0] - ai[2]) + (ar[1] - ar[3]));
+    }
+    return m_out;
+}
+
+static size_t split3(cbuf s, size_t n, const double *hr, const double *hi, cbuf *y)
+{
+    /* w^e = exp(j pi e / 3), e = 0..5 */
+    static const double wr[6] = {1.0, 0.5, -0.5, -1.0, -0.5, 0.5};
+    static const double wi[6] = {0.0, 0.86602540378443864676, 0.86602540378443864676, 0.0,
+                                 -0.86602540378443864676, -0.86602540378443864676};
+    const size_t m_out = n / 3;
+    for (size_t m = 0; m < m_out; m++) {
+        const size_t c = 3 * m + 2;
+        double br[6] = {0, 0, 0, 0, 0, 0}, bi[6] = {0, 0, 0, 0, 0, 0};
+        if (c + 1 >= NT) sums6(s, c, NT, hr, hi, br, bi);
+        else sums6(s, c, c + 1, hr, hi, br, bi);
+        for (size_t k = 0; k < 3; k++) {
+            double yr = 0.0, yi = 0.0;
+            for (size_t r = 0; r < 6; r++) {
+                const size_t e = (k * r) % 6;
+                yr += wr[e] * br[r] - wi[e] * bi[r];
+                yi += wr[e] * bi[r] + wi[e] * br[r];
+            }
+            y[k].re[m] = yr;
+            y[k].im[m] = yi;
         }
-        y.re[m] = ar;
-        y.im[m] = ai;
     }
     return m_out;
 }
@@ -215,16 +266,20 @@ int reb_kurtogram_create(reb_kurtogram **out, const reb_kurtogram_config *cfg)
     size_t len = n;
     for (unsigned d = 1; d <= L; d++) {
         len /= 2;
-        k->depth_len[d] = len;
-        k->depth[d].re = reb__malloc_array(len, sizeof(double));
-        k->depth[d].im = reb__malloc_array(len, sizeof(double));
-        if (!k->depth[d].re || !k->depth[d].im) goto fail;
+        for (int side = 0; side < 2; side++) {
+            k->depth[d][side].re = reb__malloc_array(len, sizeof(double));
+            k->depth[d][side].im = reb__malloc_array(len, sizeof(double));
+            if (!k->depth[d][side].re || !k->depth[d][side].im) goto fail;
+        }
     }
-    k->tern.re = reb__malloc_array(n / 3, sizeof(double));
-    k->tern.im = reb__malloc_array(n / 3, sizeof(double));
+    for (int b = 0; b < 3; b++) {
+        k->tern[b].re = reb__malloc_array(n / 3, sizeof(double));
+        k->tern[b].im = reb__malloc_array(n / 3, sizeof(double));
+        if (!k->tern[b].re || !k->tern[b].im) goto fail;
+    }
     k->spec = fftw_malloc(reb_spectrum_len(n) * sizeof *k->spec);
     k->hil = (double *)k->spec;
-    if (!k->tern.re || !k->tern.im || !k->spec) {
+    if (!k->spec) {
         reb__error(REB_ENOMEM, "out of memory (kurtogram of %zu samples)", n);
         goto fail;
     }
@@ -252,12 +307,15 @@ void reb_kurtogram_destroy(reb_kurtogram *k)
     if (k->inv) fftw_destroy_plan(k->inv);
     reb__fftw_unlock();
     fftw_free(k->spec);
-    for (unsigned d = 0; d <= REB_KURTOGRAM_MAX_LEVELS; d++) {
-        free(k->depth[d].re);
-        free(k->depth[d].im);
+    for (unsigned d = 0; d <= REB_KURTOGRAM_MAX_LEVELS; d++)
+        for (int side = 0; side < 2; side++) {
+            free(k->depth[d][side].re);
+            free(k->depth[d][side].im);
+        }
+    for (int b = 0; b < 3; b++) {
+        free(k->tern[b].re);
+        free(k->tern[b].im);
     }
-    free(k->tern.re);
-    free(k->tern.im);
     free(k->xc);
     free(k->k_map);
     free(k->row_level);
@@ -268,34 +326,25 @@ void reb_kurtogram_destroy(reb_kurtogram *k)
 
 /* ---- the tree ---- */
 
-/* The three-band split of the node (depth d, index p) whose signal is s[len]. */
-static void split3(reb_kurtogram *k, unsigned d, size_t p, cbuf s, size_t len)
-{
-    double *row = k->k_map + k->row_off[row_ternary(d)];
-    for (int b = 0; b < 3; b++) {
-        size_t m = decimate_cplx(s, len, k->tr[b], k->ti[b], NT, 3, k->tern);
-        row[3 * p + (size_t)b] = kurt_cplx(k->tern.re, k->tern.im, m, SKIP, k->power_floor);
-    }
-}
-
-/* Node (depth d, index p): its three-band split, then its two children, depth first. The node's
- * own kurtosis was taken by its parent (or, at depth 0, from the analytic signal). */
+/* Node (depth d, index p) whose signal is s[len]: its three-band split, then its two children,
+ * depth first (the upper child waits in its own buffer while the lower one's subtree runs). The
+ * node's own kurtosis was taken by its parent (or, at depth 0, from the analytic signal). */
 static void node(reb_kurtogram *k, unsigned d, size_t p, cbuf s, size_t len)
 {
     const unsigned L = k->cfg.levels;
-    if (d + 2 <= L) split3(k, d, p, s, len);
+    if (d + 2 <= L) {
+        double *row = k->k_map + k->row_off[row_ternary(d)];
+        size_t m = split3(s, len, k->tr, k->ti, k->tern);
+        for (size_t b = 0; b < 3; b++)
+            row[3 * p + b] = kurt_cplx(k->tern[b].re, k->tern[b].im, m, SKIP, k->power_floor);
+    }
     if (d == L) return;
-    cbuf c = k->depth[d + 1];
+    cbuf *c = k->depth[d + 1];
     double *row = k->k_map + k->row_off[row_dyadic(d + 1)];
-    for (int side = 0; side < 2; side++) {
-        size_t m = decimate_cplx(s, len, k->hr[side], k->hi[side], NB, 2, c);
-        if (side == 1) /* the folded upper half-band back to [0, 1/2): multiply by (-1)^m */
-            for (size_t i = 1; i < m; i += 2) {
-                c.re[i] = -c.re[i];
-                c.im[i] = -c.im[i];
-            }
-        row[2 * p + (size_t)side] = kurt_cplx(c.re, c.im, m, SKIP, k->power_floor);
-        node(k, d + 1, 2 * p + (size_t)side, c, m);
+    size_t m = split2(s, len, k->hr, k->hi, c[0], c[1]);
+    for (size_t side = 0; side < 2; side++) {
+        row[2 * p + side] = kurt_cplx(c[side].re, c[side].im, m, SKIP, k->power_floor);
+        node(k, d + 1, 2 * p + side, c[side], m);
     }
 }
 
