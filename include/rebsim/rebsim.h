@@ -20,6 +20,7 @@
 #include "rebsim/spectrum.h"
 #include "rebsim/envelope.h"
 #include "rebsim/kurtogram.h"
+#include "rebsim/prewhiten.h"
 #include "rebsim/marker.h"
 #include "rebsim/order.h"
 #include "rebsim/plot.h"
