@@ -21,6 +21,7 @@
 #include "rebsim/envelope.h"
 #include "rebsim/kurtogram.h"
 #include "rebsim/prewhiten.h"
+#include "rebsim/diagnose.h"
 #include "rebsim/marker.h"
 #include "rebsim/order.h"
 #include "rebsim/plot.h"
