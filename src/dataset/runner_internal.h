@@ -1,0 +1,55 @@
+/* Private: the dataset engine's parallel, resumable runner of chunked work. Not installed.
+ *
+ * Items 0 .. n_items - 1 are grouped in chunks of `chunk` items (chunk c holds [c M, min((c+1) M,
+ * n_items))). For each chunk of the todo list, worker threads compute its items into slots
+ * (work: one item into one slot of slot_size bytes, independent of the thread and of the other
+ * items, so the results do not depend on the thread count) and the calling thread hands each chunk,
+ * in todo order, to write() as soon as all its items are done; a chunk is written by one call, so
+ * a writer that publishes one file per chunk atomically makes a killed run resumable: the chunks
+ * whose files exist are left out of the todo list of the next run (reb__chunk_dir_*).
+ * Users: rebsim dataset (examples -> HDF5 chunk files, run.c) and rebsim evaluate (examples ->
+ * detection statistics, evaluate/).
+ * SPDX-License-Identifier: GPL-3.0-or-later */
+#ifndef REB_DATASET_RUNNER_INTERNAL_H
+#define REB_DATASET_RUNNER_INTERNAL_H
+
+#include <stddef.h>
+
+typedef struct {
+    size_t n_items;          /* all items (the last chunk may be short) */
+    size_t chunk;            /* items per chunk, >= 1 */
+    const size_t *todo;      /* chunks to make, in the order they are written */
+    size_t n_todo;
+    size_t threads;          /* worker threads, >= 1 */
+    size_t slot_size;        /* bytes per item result */
+    void *ctx;
+    /* A worker's own state (generator, scratch), made and freed on the calling thread. */
+    int (*worker_init)(void *ctx, void **state);
+    void (*worker_free)(void *ctx, void *state);
+    /* Item i into slot; on failure the slot holds nothing to free. Called from worker threads. */
+    int (*work)(void *ctx, void *state, size_t item, void *slot);
+    /* Chunk c's m slots in item order; called from the calling thread. The slots are freed after
+     * the call (slot_free, may be NULL). */
+    int (*write)(void *ctx, size_t chunk, void *slots, size_t m);
+    void (*slot_free)(void *ctx, void *slot);
+    /* After each chunk: items done of this run's total (may be NULL). */
+    void (*progress)(void *user, size_t done, size_t total);
+    void *progress_user;
+} reb__runner;
+
+/* Run it. Returns REB_OK, the first error of a worker or of write (its message kept), REB_ENOMEM,
+ * REB_EINTERNAL (a thread could not be started). */
+int reb__runner_run(const reb__runner *r);
+
+/* Chunk files "<prefix>-NNNNNN<ext>" in dir (written as ".<prefix>-NNNNNN<ext>.tmp-..." and
+ * renamed): the number of finished files among chunks [c0, c1), removing the temporaries of those
+ * chunks when remove_tmp. Returns REB_OK or REB_EIO (the folder cannot be listed). */
+int reb__chunk_dir_scan(const char *dir, const char *prefix, const char *ext, size_t c0, size_t c1,
+                        int remove_tmp, size_t *n_finished);
+
+/* dir (created if missing, one level) holds a file `name` with exactly `text` (+ a newline), or no
+ * such file yet (then it is written atomically). REB_EINVAL when it holds another text (what names
+ * it in the message: "spec.json"), REB_EIO, REB_ENOMEM. */
+int reb__dir_identity(const char *dir, const char *name, const char *text);
+
+#endif
