@@ -73,7 +73,8 @@ target_link_libraries(rebsim_cli PRIVATE rebsim_static)
 # --- dataset module (owner: helper "dataset"): src/dataset/*.c, HDF5 (required), MPI (optional).
 #     HDF5 is used from one thread only, so the serial library is enough. MPI only touches the CLI
 #     (rank/size/reduce around `rebsim dataset`); it is enabled when Open MPI's C bindings exist.
-file(GLOB REB_DATASET_SOURCES CONFIGURE_DEPENDS src/dataset/*.c)
+# The evaluation (src/evaluate/) runs on the dataset engine.
+file(GLOB REB_DATASET_SOURCES CONFIGURE_DEPENDS src/dataset/*.c src/evaluate/*.c)
 target_sources(rebsim_obj PRIVATE ${REB_DATASET_SOURCES})
 pkg_check_modules(HDF5 IMPORTED_TARGET hdf5)
 if(HDF5_FOUND)

@@ -105,6 +105,11 @@ int reb__ds_params_draw(const reb_dataset_spec *spec, size_t c, size_t j, uint64
 /* Chunk file name "data-%06zu.h5" into buf. */
 void reb__ds_chunk_name(char *buf, size_t len, size_t chunk);
 
+/* Every key of the JSON object obj must be in allowed (NULL-terminated): else REB_EINVAL
+ * "spec: PATH.KEY: unknown key" (path "" at the top level). obj is a json_t. */
+struct json_t;
+int reb__ds_check_keys(const struct json_t *obj, const char *path, const char *const *allowed);
+
 /* Read the whole file path into a new NUL-terminated buffer *text (caller frees with free()); what
  * names the file in the messages ("spec"). Returns REB_OK, REB_EIO (cannot open or read it: message
  * with the path), REB_ENOMEM; *text is NULL on failure. */

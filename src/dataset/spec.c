@@ -105,8 +105,7 @@ static int fail(const char *path, const char *reason)
     return reb__error(REB_EINVAL, "spec: %s: %s", path, reason);
 }
 
-/* Every key of obj must be in allowed (NULL-terminated). */
-static int check_keys(const json_t *obj, const char *path, const char *const *allowed)
+int reb__ds_check_keys(const json_t *obj, const char *path, const char *const *allowed)
 {
     const char *key;
     json_t *v;
@@ -225,7 +224,7 @@ static int parse_pval(int p, const json_t *j, const char *path, reb__pval *pv)
     if (json_object_size(j) != 1)
         return fail(path, "give exactly one of grid, choice, uniform, normal");
     static const char *const forms[] = {"grid", "choice", "uniform", "normal", NULL};
-    if ((rc = check_keys(j, path, forms))) return rc;
+    if ((rc = reb__ds_check_keys(j, path, forms))) return rc;
     const json_t *v;
     if ((v = json_object_get(j, "grid")) || (v = json_object_get(j, "choice"))) {
         int grid = json_object_get(j, "grid") != NULL;
@@ -251,7 +250,7 @@ static int parse_pval(int p, const json_t *j, const char *path, reb__pval *pv)
     join(sub, sizeof sub, path, "normal");
     if (!json_is_object(v)) return fail(sub, "must be {\"mean\", \"std\", \"min\", \"max\"}");
     static const char *const nkeys[] = {"mean", "std", "min", "max", NULL};
-    if ((rc = check_keys(v, sub, nkeys))) return rc;
+    if ((rc = reb__ds_check_keys(v, sub, nkeys))) return rc;
     pv->kind = REB__V_NORMAL;
     if ((rc = number_field(v, "mean", sub, &pv->mean)) || (rc = number_field(v, "std", sub, &pv->std)) ||
         (rc = number_field(v, "min", sub, &pv->a)) || (rc = number_field(v, "max", sub, &pv->b)))
@@ -341,7 +340,7 @@ static int order_from_bearing(const json_t *bearing, int fault, const char *path
     if (json_is_object(bearing)) {
         static const char *const keys[] = {"elements", "element_diameter", "pitch_diameter",
                                            "contact_angle_deg", NULL};
-        if ((rc = check_keys(bearing, path, keys))) return rc;
+        if ((rc = reb__ds_check_keys(bearing, path, keys))) return rc;
         char sub[256];
         join(sub, sizeof sub, path, "elements");
         const json_t *ne = json_object_get(bearing, "elements");
@@ -400,7 +399,7 @@ static int parse_source(const json_t *e, const char *sub, const char *base_dir, 
     } else if (json_is_object(e)) {
         static const char *const keys[] = {"builtin", "file", "fs_hz", NULL};
         static const char *const fkeys[] = {"file", "fs_hz", NULL};
-        int rc = check_keys(e, sub, file_only ? fkeys : keys);
+        int rc = reb__ds_check_keys(e, sub, file_only ? fkeys : keys);
         if (rc) return rc;
         const json_t *b = json_object_get(e, "builtin"), *f = json_object_get(e, "file");
         if ((b != NULL) == (f != NULL)) return fail(sub, file_only ? "needs \"file\"" : "give exactly one of builtin, file");
@@ -458,7 +457,7 @@ static int parse_class(reb_dataset_spec *s, size_t c, const json_t *cj, const re
     static const char *const keys[] = {"name", "fault", "examples", "bearing", "order", "params",
                                        "comment", NULL};
     if (!json_is_object(cj)) return fail(path, "must be an object");
-    if ((rc = check_keys(cj, path, keys))) return rc;
+    if ((rc = reb__ds_check_keys(cj, path, keys))) return rc;
 
     const json_t *v = json_object_get(cj, "fault");
     join(sub, sizeof sub, path, "fault");
@@ -552,7 +551,7 @@ static int parse_rtf(reb_dataset_spec *s, const json_t *r)
                                        "severity_start", "severity_end", "steps", "comment", NULL};
     int rc;
     reb__rtf *t = &s->rtf;
-    if ((rc = check_keys(r, "run_to_failure", keys))) return rc;
+    if ((rc = reb__ds_check_keys(r, "run_to_failure", keys))) return rc;
     if ((rc = number_field(r, "duration_s", "run_to_failure", &t->duration_s))) return rc;
     if (!(t->duration_s > 0)) return fail("run_to_failure.duration_s", "must be > 0");
     t->block_s = 1;
@@ -616,7 +615,7 @@ static int parse_root(reb_dataset_spec *s, const json_t *root, const char *base_
                                        "bearing", "classes", "run_to_failure", "comment", NULL};
     int rc;
     if (!json_is_object(root)) return fail("(top level)", "must be an object");
-    if ((rc = check_keys(root, "", keys))) return rc;
+    if ((rc = reb__ds_check_keys(root, "", keys))) return rc;
 
     const json_t *v = json_object_get(root, "seed");
     s->seed = 1;
