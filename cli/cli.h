@@ -43,6 +43,22 @@ int cli_parse_u64(const char *cmd, const char *opt, const char *s, uint64_t *out
 /* Comma-separated list of doubles; *out malloc'ed. */
 int cli_parse_list(const char *cmd, const char *opt, const char *s, double **out, size_t *n);
 
+/* Progress of a long run on stderr: a bar with rate and ETA on a terminal, a plain line every 2 s
+ * otherwise ("rebsim CMD: PREFIX done/total WHAT (..%), rate, ETA"), nothing when quiet.
+ * kill_after (test hook, 0 = off): raise SIGKILL once done reaches it. */
+typedef struct {
+    const char *cmd;
+    int quiet, tty;
+    double t0, last;
+    const char *what;   /* "examples", "samples" */
+    const char *prefix; /* "" or "rank 1: " */
+    size_t kill_after;
+} cli_progress;
+
+void cli_progress_init(cli_progress *p, const char *cmd, int quiet, const char *what);
+/* A reb_ds_progress_fn: user is the cli_progress. */
+void cli_progress_cb(void *user, size_t done, size_t total);
+
 /* Option table for a small getopt_long-free parser: "--name value" and "--name=value". */
 typedef struct {
     const char *name;   /* without the leading "--" */

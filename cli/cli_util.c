@@ -3,6 +3,9 @@
 #include "cli.h"
 
 #include <errno.h>
+#include <signal.h>
+#include <time.h>
+#include <unistd.h>
 #include <math.h>
 #include <stdarg.h>
 #include <stdio.h>
@@ -194,4 +197,61 @@ int cli_next_opt(cli_parser *p, const char *cmd, const cli_opt *opts)
         return -1;
     }
     return 0;
+}
+
+/* ---- progress of long runs (cli.h) ---- */
+
+static double now_s(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+static void fmt_eta(char *buf, size_t len, double s)
+{
+    if (!isfinite(s) || s < 0) {
+        snprintf(buf, len, "--:--:--");
+        return;
+    }
+    unsigned long t = (unsigned long)(s + 0.5);
+    snprintf(buf, len, "%02lu:%02lu:%02lu", t / 3600, (t / 60) % 60, t % 60);
+}
+
+void cli_progress_init(cli_progress *p, const char *cmd, int quiet, const char *what)
+{
+    memset(p, 0, sizeof *p);
+    p->cmd = cmd;
+    p->quiet = quiet;
+    p->tty = isatty(2);
+    p->t0 = now_s();
+    p->what = what;
+    p->prefix = "";
+}
+
+void cli_progress_cb(void *user, size_t done, size_t total)
+{
+    cli_progress *p = user;
+    if (p->kill_after && done >= p->kill_after) raise(SIGKILL);
+    if (p->quiet) return;
+    double t = now_s(), el = t - p->t0;
+    int final = done >= total;
+    if (!final && t - p->last < (p->tty ? 0.2 : 2.0)) return;
+    p->last = t;
+    double rate = el > 0 ? (double)done / el : 0;
+    char eta[32];
+    fmt_eta(eta, sizeof eta, rate > 0 ? (double)(total - done) / rate : NAN);
+    double frac = total ? (double)done / (double)total : 1.0;
+    if (p->tty) {
+        char bar[31];
+        size_t fill = (size_t)(frac * 30.0);
+        for (size_t k = 0; k < 30; k++) bar[k] = k < fill ? '#' : '.';
+        bar[30] = '\0';
+        fprintf(stderr, "\r%s[%s] %zu/%zu %s  %.1f/s  ETA %s ", p->prefix, bar, done, total, p->what, rate, eta);
+        if (final) fputc('\n', stderr);
+    } else {
+        fprintf(stderr, "rebsim %s: %s%zu/%zu %s (%.1f %%), %.1f/s, ETA %s\n", p->cmd, p->prefix, done, total, p->what,
+                100.0 * frac, rate, eta);
+    }
+    fflush(stderr);
 }

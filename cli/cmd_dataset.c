@@ -3,12 +3,10 @@
 #include <dirent.h>
 #include <errno.h>
 #include <math.h>
-#include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
-#include <time.h>
 #include <unistd.h>
 
 #ifdef REB_HAVE_MPI
@@ -67,62 +65,6 @@ static void help(void)
            "no"
 #endif
     );
-}
-
-/* ---------------------------------------------------------------------------------------------
- * Progress: a bar on a terminal, plain lines every few seconds otherwise.
- * ------------------------------------------------------------------------------------------ */
-
-typedef struct {
-    int quiet, tty;
-    double t0, last;
-    const char *what; /* "examples" or "samples" */
-    const char *prefix;
-    size_t kill_after; /* test hook: raise SIGKILL after this many (0 = off) */
-} progress;
-
-static double now_s(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
-
-static void fmt_eta(char *buf, size_t len, double s)
-{
-    if (!isfinite(s) || s < 0) {
-        snprintf(buf, len, "--:--:--");
-        return;
-    }
-    unsigned long t = (unsigned long)(s + 0.5);
-    snprintf(buf, len, "%02lu:%02lu:%02lu", t / 3600, (t / 60) % 60, t % 60);
-}
-
-static void on_progress(void *user, size_t done, size_t total)
-{
-    progress *p = user;
-    if (p->kill_after && done >= p->kill_after) raise(SIGKILL);
-    if (p->quiet) return;
-    double t = now_s(), el = t - p->t0;
-    int final = done >= total;
-    if (!final && t - p->last < (p->tty ? 0.2 : 2.0)) return;
-    p->last = t;
-    double rate = el > 0 ? (double)done / el : 0;
-    char eta[32];
-    fmt_eta(eta, sizeof eta, rate > 0 ? (double)(total - done) / rate : NAN);
-    double frac = total ? (double)done / (double)total : 1.0;
-    if (p->tty) {
-        char bar[31];
-        size_t fill = (size_t)(frac * 30.0);
-        for (size_t k = 0; k < 30; k++) bar[k] = k < fill ? '#' : '.';
-        bar[30] = '\0';
-        fprintf(stderr, "\r%s[%s] %zu/%zu %s  %.1f/s  ETA %s ", p->prefix, bar, done, total, p->what, rate, eta);
-        if (final) fputc('\n', stderr);
-    } else {
-        fprintf(stderr, "rebsim dataset: %s%zu/%zu %s (%.1f %%), %.1f/s, ETA %s\n", p->prefix, done, total,
-                p->what, 100.0 * frac, rate, eta);
-    }
-    fflush(stderr);
 }
 
 static int parse_shard(const char *s, size_t *k, size_t *n)
@@ -393,7 +335,8 @@ int cmd_dataset(int argc, char **argv)
         shard_n = (size_t)size;
     }
 #endif
-    progress pg = {quiet, isatty(2), now_s(), 0, "examples", "", 0};
+    cli_progress pg;
+    cli_progress_init(&pg, CMD, quiet, "examples");
     char prefix[32] = "";
     if (size > 1) {
         snprintf(prefix, sizeof prefix, "rank %d: ", rank);
@@ -405,7 +348,7 @@ int cmd_dataset(int argc, char **argv)
 
     if (reb_dataset_spec_is_rtf(spec)) {
         pg.what = "samples";
-        rc = rank == 0 ? reb_dataset_rtf_run(spec, out, on_progress, &pg) : REB_OK;
+        rc = rank == 0 ? reb_dataset_rtf_run(spec, out, cli_progress_cb, &pg) : REB_OK;
         if (rc) exit_code = cli_lib_error(CMD, "run to failure", rc);
         else if (!quiet && rank == 0) printf("wrote %s/run.h5 and %s/windows.csv\n", out, out);
     } else {
@@ -414,7 +357,7 @@ int cmd_dataset(int argc, char **argv)
         cfg.shard_index = shard_k;
         cfg.shard_count = shard_n;
         cfg.resume = resume;
-        cfg.progress = on_progress;
+        cfg.progress = cli_progress_cb;
         cfg.progress_user = &pg;
         size_t before = 0;
         rc = reb_dataset_run(spec, &cfg, &before);
