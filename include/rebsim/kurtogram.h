@@ -67,6 +67,7 @@
 #include <stddef.h>
 
 #include "rebsim/error.h"
+#include "rebsim/results.h"
 
 #ifdef __cplusplus
 extern "C" {
@@ -128,6 +129,12 @@ int reb_kurtogram_band_get(const reb_kurtogram *k, size_t row, size_t band, reb_
  * frequency (c + 1/2) fs_hz / (2 cols). */
 size_t reb_kurtogram_grid_cols(const reb_kurtogram *k);
 void reb_kurtogram_grid(const reb_kurtogram *k, double *grid);
+/* The map as a results table (results.h) "kurtogram": one row per band, in row order then band
+ * order, columns level (1), row (1), band (1), lo_hz, hi_hz, fc_hz (Hz) and kurtosis (1); no axis.
+ * t and cols[7] are the caller's; the columns point into k (valid until the next execute). */
+#define REB_KURTOGRAM_TABLE_COLUMNS 7
+void reb_kurtogram_table(const reb_kurtogram *k, reb_results_table *t, reb_results_column *cols);
+
 /* The configuration the object was made with. */
 const reb_kurtogram_config *reb_kurtogram_config_get(const reb_kurtogram *k);
 

@@ -32,6 +32,7 @@ struct reb_kurtogram {
     size_t *row_nb;      /* [rows] bands per row */
     double *row_level;   /* [rows] */
     double *k_map;       /* all rows' kurtosis values */
+    double *cell[6];     /* the table's other columns per band: level, row, band, lo, hi, fc */
     double hr[NB], hi[NB];         /* h0 (h1 follows from it, see split2) */
     double tr[NT], ti[NT];         /* t_0 (t_1, t_2 follow from it, see split3) */
     double *xc;          /* [n] record minus its mean */
@@ -260,9 +261,23 @@ int reb_kurtogram_create(reb_kurtogram **out, const reb_kurtogram_config *cfg)
     }
     k->row_off[0] = 0;
     for (size_t r = 0; r < k->rows; r++) k->row_off[r + 1] = k->row_off[r] + k->row_nb[r];
-    k->k_map = reb__calloc_array(k->row_off[k->rows], sizeof *k->k_map);
+    const size_t cells = k->row_off[k->rows];
+    k->k_map = reb__calloc_array(cells, sizeof *k->k_map);
     k->xc = reb__malloc_array(n, sizeof *k->xc);
     if (!k->k_map || !k->xc) goto fail;
+    for (int q = 0; q < 6; q++)
+        if (!(k->cell[q] = reb__malloc_array(cells, sizeof(double)))) goto fail;
+    for (size_t r = 0; r < k->rows; r++)
+        for (size_t j = 0; j < k->row_nb[r]; j++) {
+            const size_t at = k->row_off[r] + j;
+            const double bw = 0.5 * c->fs_hz / (double)k->row_nb[r];
+            k->cell[0][at] = k->row_level[r];
+            k->cell[1][at] = (double)r;
+            k->cell[2][at] = (double)j;
+            k->cell[3][at] = (double)j * bw;
+            k->cell[4][at] = (double)(j + 1) * bw;
+            k->cell[5][at] = ((double)j + 0.5) * bw;
+        }
     size_t len = n;
     for (unsigned d = 1; d <= L; d++) {
         len /= 2;
@@ -317,6 +332,7 @@ void reb_kurtogram_destroy(reb_kurtogram *k)
         free(k->tern[b].im);
     }
     free(k->xc);
+    for (int q = 0; q < 6; q++) free(k->cell[q]);
     free(k->k_map);
     free(k->row_level);
     free(k->row_nb);
@@ -438,6 +454,21 @@ const double *reb_kurtogram_row(const reb_kurtogram *k, size_t row)
     return k->k_map + k->row_off[row];
 }
 const reb_kurtogram_config *reb_kurtogram_config_get(const reb_kurtogram *k) { return &k->cfg; }
+
+void reb_kurtogram_table(const reb_kurtogram *k, reb_results_table *t, reb_results_column *cols)
+{
+    assert(k && t && cols);
+    static const char *const names[6] = {"level", "row", "band", "lo_hz", "hi_hz", "fc_hz"};
+    static const char *const units[6] = {"1", "1", "1", "Hz", "Hz", "Hz"};
+    for (int q = 0; q < 6; q++) cols[q] = (reb_results_column){names[q], units[q], k->cell[q]};
+    cols[6] = (reb_results_column){"kurtosis", "1", k->k_map};
+    memset(t, 0, sizeof *t);
+    t->name = "kurtogram";
+    t->description = "fast kurtogram (Antoni 2007): kurtosis of the complex envelope per level and band";
+    t->n = k->row_off[k->rows];
+    t->n_columns = REB_KURTOGRAM_TABLE_COLUMNS;
+    t->columns = cols;
+}
 
 int reb_kurtogram_band_get(const reb_kurtogram *k, size_t row, size_t band, reb_kurtogram_band *b)
 {
