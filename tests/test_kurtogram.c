@@ -100,17 +100,17 @@ static void test_layout(void **state)
     }
     /* The results table: one row per band, row order then band order. */
     reb_results_table t;
-    reb_results_column cols[REB_KURTOGRAM_TABLE_COLUMNS];
-    reb_kurtogram_table(k, &t, cols);
+    reb_results_column tc[REB_KURTOGRAM_TABLE_COLUMNS];
+    reb_kurtogram_table(k, &t, tc);
     assert_string_equal(t.name, "kurtogram");
     assert_int_equal(t.n_columns, 7);
     assert_int_equal(t.n, 1 + 2 + 3 + 4 + 6 + 8 + 12 + 16 + 24 + 32);
-    assert_string_equal(cols[6].name, "kurtosis");
+    assert_string_equal(tc[6].name, "kurtosis");
     for (size_t r = 0, at = 0; r < 10; r++)
         for (size_t j = 0; j < nb[r]; j++, at++) {
-            assert_true(cols[0].x[at] == reb_kurtogram_row_level(k, r) && cols[1].x[at] == (double)r);
-            assert_true(cols[2].x[at] == (double)j && cols[6].x[at] == reb_kurtogram_row(k, r)[j]);
-            assert_near(cols[4].x[at] - cols[3].x[at], fs / 2.0 / (double)nb[r], 1e-9);
+            assert_true(tc[0].x[at] == reb_kurtogram_row_level(k, r) && tc[1].x[at] == (double)r);
+            assert_true(tc[2].x[at] == (double)j && tc[6].x[at] == reb_kurtogram_row(k, r)[j]);
+            assert_near(tc[4].x[at] - tc[3].x[at], fs / 2.0 / (double)nb[r], 1e-9);
         }
     /* The image grid repeats each band over its share of the 3 2^L columns. */
     size_t cols = reb_kurtogram_grid_cols(k);
