@@ -19,6 +19,7 @@ int cmd_analyze(int argc, char **argv);
 int cmd_pulse(int argc, char **argv);
 int cmd_dataset(int argc, char **argv);
 int cmd_paper(int argc, char **argv);
+int cmd_kurtogram(int argc, char **argv);
 
 /* Print "rebsim <cmd>: error: <message>" on one line to stderr. */
 void cli_error(const char *cmd, const char *fmt, ...)

@@ -19,6 +19,7 @@ static const command commands[] = {
     {"pulse", cmd_pulse, "select, inspect and trim a base pulse from hammer hits (Sec. 2.2)"},
     {"paper", cmd_paper, "reproduce the paper's case study: every figure and a report"},
     {"dataset", cmd_dataset, "labelled datasets at scale: threads, MPI, HDF5, resumable"},
+    {"kurtogram", cmd_kurtogram, "fast kurtogram: the most impulsive band of a signal (Antoni 2007)"},
     {NULL, NULL, NULL},
 };
 
