@@ -89,8 +89,9 @@ static void rayleigh(double *amp, size_t n, gsl_rng *r)
 
 /* A comb of 5 harmonics at 81.33 Hz (the paper's BPFO 4.88 at 1000 rpm) with a slip of +0.7 %, each
  * line 4 times the median, in Rayleigh noise: detected far above the 1 % threshold, the slip found
- * within the line window (+-1 bin at the top member, plus one grid step); a single line 50 times the median alone scores nothing; a second line
- * brings the evidence back. */
+ * within its cell (3 bins of the top member: the centre is at most 1.5 bins of it, plus rounding,
+ * off); a single line 50 times the median alone scores nothing; a second line brings the evidence
+ * back. */
 static void test_comb(void **state)
 {
     (void)state;
@@ -108,7 +109,7 @@ static void test_comb(void **state)
     rayleigh(amp, n, r);
     for (unsigned h = 1; h <= 5; h++) amp[(size_t)lround(h * f1 * 1.007 / df)] = 4.0 * 1.1774;
     assert_int_equal(reb_diag_comb_score(d, amp, &comb, &res), REB_OK);
-    print_message("planted comb: score %.1f, slip %.4f (true 0.007), M %zu, N_eps %zu\n", res.score, res.slip,
+    print_message("planted comb: score %.1f, slip %.4f (true 0.007), M %zu, %zu slip cells\n", res.score, res.slip,
                   res.n_members, res.n_slips);
     assert_int_equal(res.n_members, 5);
     assert_true(res.score > 6.0);

@@ -18,30 +18,33 @@
  *    over the n_f bins within W = max(floor_rel f1, floor_bins df / 2) of its nominal position
  *    c_m(0), leaving out masked bins and the slip ranges of every member (n_f >= 16, else the member
  *    does not take part).
- * 4. Line evidence. At slip eps, member m reads a_m = the largest amp within w bins of c_m(eps)
- *    (K unmasked bins, K <= 2 w + 1), r_m = a_m / floor_m, and its p-value under the noise model:
- *    away from lines the bins of an envelope spectrum are Rayleigh distributed (the DFT of a
- *    stationary envelope is complex Gaussian), for which P(a > t median) = 2^(-t^2); with the
- *    median itself estimated from n_f bins (its CDF value is a Beta order statistic) exactly
+ * 4. Line evidence. Member m, searched over K unmasked bins (step 6), reads a_m = the largest amp
+ *    there, r_m = a_m / floor_m, and its p-value under the noise model: away from lines the bins of
+ *    an envelope spectrum are Rayleigh distributed (the DFT of a stationary envelope is complex
+ *    Gaussian), for which P(a > t median) = 2^(-t^2); with the median itself estimated from n_f bins
+ *    (its CDF value is a Beta order statistic) exactly
  *        p_m = sum_{i=1..K} (-1)^(i+1) C(K, i) E[V^(i r_m^2)],   V ~ Beta(n_f - j + 1, j),
  *    j the median's rank (-> 1 - (1 - 2^(-r^2))^K for large n_f). L_m = -ln p_m is then Exp(1)
  *    distributed for every member, independently.
- * 5. Comb statistic: T(eps) = sum_m L_m - max_m L_m, the evidence WITHOUT the strongest line: no
- *    single line, however strong (an electrical line, a structural resonance, a line of the other
+ * 5. Comb statistic: T = sum_m L_m - max_m L_m, the evidence WITHOUT the strongest line: no single
+ *    line, however strong (an electrical line, a structural resonance, a line of the other
  *    bearing), makes a diagnosis; a fault needs at least two members at one common slip.
  *    Under the noise model T is the sum of M - 1 independent exponentials of rates
  *    (M - i + 1) / (M - i), i = 1..M - 1 (Renyi's representation of order statistics); its survival
  *    function Q_M(T) is computed exactly (uniformisation of the phase-type chain; beyond T = 2000
  *    its exponential tail C e^(-M T / (M - 1))).
- * 6. Slip search: eps on a grid of step df / c_top (c_top the highest member position) over
- *    [-tol, +tol]; T_max = the largest T(eps), eps_hat its slip. The look-elsewhere effect of the
- *    search is a Bonferroni factor N_eps = 1 + floor(2 tol c_top / ((2 w + 1) df)), the number of
- *    disjoint windows the top member visits:
- *        P = min(1, N_eps Q_M(T_max)),     score = -log10 P  (>= 0, "decades of evidence").
- *    For independent Rayleigh bins P bounds the probability that noise alone scores this high (the
- *    grid's slips are correlated, so N_eps over-counts). Measured on Gaussian noise through the
- *    envelope chain (test_diagnose, docs/diagnose.md) the rates of score > 1 and of a verdict are
- *    the nominal 10^-1 and alpha within the Monte-Carlo error. M < 2 gives score 0.
+ * 6. Slip search in cells. The bins the top member (the highest harmonic, which the slip moves
+ *    most) can take over [-tol, +tol], +- w bins, are cut into N cells of 2 w + 1 bins; a cell is
+ *    the interval of slips that keeps the top member in its bins, and in a cell each member is
+ *    searched over the bins whose centres lie within half a bin of the positions those slips give
+ *    it (K <= 2 w + 2 bins; a zeroth-harmonic member, which does not slip: +- w bins). T_c of each
+ *    cell; T_max the largest, eps_hat the centre of its cell. Every T_c has the null Q_M exactly,
+ *    so by Bonferroni over the cells (valid whatever their dependence)
+ *        P = min(1, N Q_M(T_max)),     score = -log10 P  (>= 0, "decades of evidence"):
+ *    for independent Rayleigh bins an upper bound of the probability that noise alone scores this
+ *    high. Measured on Gaussian noise through the envelope chain (test_diagnose, docs/diagnose.md)
+ *    the rates of a score above 1, 2, 3 and of a verdict lie at or below 10^-1, 10^-2, 10^-3 and
+ *    alpha within the Monte-Carlo error. M < 2 gives score 0.
  *
  * ---- Classes and verdict ----
  * With the bearing's orders (bearing.h) and the shaft rate fr in axis units:
@@ -81,7 +84,8 @@ typedef struct {
                               for an order spectrum; > 0 (also sets f_mod of inner and ball) */
     double tol_rel;        /* slip range, relative; 0 <= tol_rel < 0.2; default 0.02 (rolling elements
                               slip by 1-2 %) */
-    unsigned tol_bins;     /* line window half-width w in bins, 0..REB_DIAG_MAX_WINDOW; default 1 */
+    unsigned tol_bins;     /* w: slip cells of 2 w + 1 bins of the top member, zeroth-harmonic windows
+                              +- w bins; 0..REB_DIAG_MAX_WINDOW; default 1 */
     double shaft_tol_rel;  /* shaft-harmonic mask half-width, relative to k fr; >= 0; default 0.002 */
     unsigned shaft_mask_bins; /* ... and at least this many bins; default 2 */
     double floor_rel;      /* floor half-width relative to f1; > 0; default 0.25 */
@@ -110,7 +114,7 @@ typedef struct {
     unsigned harmonic;     /* h */
     int sideband;          /* s */
     double position;       /* c_m(eps_hat), axis units */
-    double f_found;        /* bin of the largest amp in the window, axis units */
+    double f_found;        /* bin of the largest amp searched in the best cell, axis units */
     double amplitude;      /* a_m */
     double floor;          /* the member's median floor */
     double ratio;          /* r_m = a_m / floor */
@@ -120,10 +124,10 @@ typedef struct {
 typedef struct {
     double score;          /* -log10 P, >= 0 */
     double log10_p;        /* log10 P (<= 0) */
-    double slip;           /* eps_hat (0 when M < 2) */
+    double slip;           /* eps_hat, the centre of the best cell (0 when M < 2) */
     double statistic;      /* T_max */
     size_t n_members;      /* M */
-    size_t n_slips;        /* N_eps */
+    size_t n_slips;        /* N, the slip cells */
     size_t n_lines;        /* = M: lines[] in comb order (h, then s) */
     reb_diag_line lines[REB_DIAG_MAX_LINES];
 } reb_diag_comb_result;

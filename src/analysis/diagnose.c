@@ -216,7 +216,8 @@ static double line_evidence(double r, size_t k, size_t nf, size_t j)
 {
     if (!(r > 0.0) || k == 0) return 0.0;
     const double a = (double)(nf - j + 1), b = (double)j, s = r * r;
-    double lt[2 * REB_DIAG_MAX_WINDOW + 2], lc = 0.0;
+    double lt[2 * REB_DIAG_MAX_WINDOW + 3], lc = 0.0;
+    if (k > 2 * REB_DIAG_MAX_WINDOW + 2) k = 2 * REB_DIAG_MAX_WINDOW + 2; /* a cell holds at most 2 w + 2 bins */
     for (size_t i = 1; i <= k; i++) {
         lc += log((double)(k - i + 1) / (double)i); /* ln C(k, i) */
         lt[i] = lc + ln_beta_moment(a, b, (double)i * s);
@@ -289,15 +290,30 @@ static int bins_of(const reb_diag *d, double lo, double hi, size_t *a, size_t *b
     return 1;
 }
 
-/* Step 4's window: the largest amp within tol_bins of the bin nearest pos, over the usable unmasked
- * bins; *k = their count, *kb = the bin of the largest (the nearest bin when none). */
-static double window_max(const reb_diag *d, const double *amp, double pos, size_t *k, size_t *kb)
+/* Step 6's search of one member in one slip cell [e_lo, e_hi]: the largest amp over the usable
+ * unmasked bins whose centres lie within half a bin of the positions the cell's slips give it
+ * (a zeroth-harmonic member, which does not slip: within tol_bins of its position); *k = their
+ * count, *kb = the bin of the largest (the nearest bin when none). */
+static double cell_max(const reb_diag *d, const double *amp, const member *e, const reb_diag_comb *comb, double e_lo,
+                       double e_hi, size_t *k, size_t *kb)
 {
-    const double kc = round(pos / d->df), w = (double)d->cfg.tol_bins;
+    const double df = d->df;
+    double a, b;
+    if (e->h == 0) {
+        const double kc = round(e->s * comb->f_mod / df);
+        a = kc - (double)d->cfg.tol_bins;
+        b = kc + (double)d->cfg.tol_bins;
+    } else {
+        const double p_lo = e->h * comb->f1 * (1.0 + e_lo) + e->s * comb->f_mod;
+        const double p_hi = e->h * comb->f1 * (1.0 + e_hi) + e->s * comb->f_mod;
+        a = floor(p_lo / df - 0.5) + 1.0; /* bins k with p_lo - df/2 < k df < p_hi + df/2 */
+        b = ceil(p_hi / df + 0.5) - 1.0;
+        if (b < a) b = a;
+    }
     double a_max = 0.0;
     *k = 0;
-    *kb = (size_t)fmax(kc, 0.0);
-    for (double j = kc - w; j <= kc + w; j += 1.0) {
+    *kb = (size_t)fmax(0.5 * (a + b), 0.0);
+    for (double j = a; j <= b; j += 1.0) {
         if (j < (double)d->k_lo || j > (double)d->k_hi || d->mask[(size_t)j]) continue;
         if (*k == 0 || amp[(size_t)j] > a_max) {
             a_max = amp[(size_t)j];
@@ -367,45 +383,55 @@ static int comb_score(reb_diag *d, const double *amp, const reb_diag_comb *comb,
         }
         return REB_OK;
     }
-    /* Step 6: slip search */
-    double c_top = 0.0;
-    for (size_t i = 0; i < m; i++) c_top = fmax(c_top, use[i].c0);
-    const double step = df / c_top;
-    const size_t n_eps = c->tol_rel > 0.0 ? (size_t)floor(2.0 * c->tol_rel / step) + 1 : 1;
-    double best_t = -1.0, best_eps = 0.0;
-    for (size_t j = 0; j < n_eps; j++) {
-        const double eps = n_eps > 1 ? -c->tol_rel + (double)j * step : 0.0;
-        double sum = 0.0, top = 0.0;
+    /* Step 6: the slip range in cells. The top member's bins over [-tol, +tol] (+- w bins) are cut
+     * into cells of 2 w + 1 bins; each cell is the slip interval that keeps the top member inside
+     * its bins, and every member is searched over the bins its position takes in that interval. */
+    /* the top member: the largest harmonic (the one the slip moves most), then the highest position */
+    size_t top = 0;
+    for (size_t i = 1; i < m; i++)
+        if (use[i].h > use[top].h || (use[i].h == use[top].h && use[i].s > use[top].s)) top = i;
+    const double ht = (double)use[top].h * comb->f1, st = (double)use[top].s * comb->f_mod;
+    const double B0 = round((ht * (1.0 - c->tol_rel) + st) / df) - w, B1 = round((ht * (1.0 + c->tol_rel) + st) / df) + w;
+    const double cw = 2.0 * w + 1.0;
+    const size_t n_cells = use[top].h ? (size_t)ceil((B1 - B0 + 1.0) / cw) : 1;
+    double best_t = -1.0, best_lo = 0.0, best_hi = 0.0;
+    for (size_t j = 0; j < n_cells; j++) {
+        double e_lo = 0.0, e_hi = 0.0;
+        if (use[top].h) {
+            const double b_lo = B0 + (double)j * cw, b_hi = fmin(b_lo + cw - 1.0, B1);
+            e_lo = ((b_lo - 0.5) * df - st) / ht - 1.0;
+            e_hi = ((b_hi + 0.5) * df - st) / ht - 1.0;
+        }
+        double sum = 0.0, top_l = 0.0;
         for (size_t i = 0; i < m; i++) {
             size_t kk, kb;
-            const double pos = use[i].h * comb->f1 * (1.0 + eps) + use[i].s * comb->f_mod;
-            const double a_max = window_max(d, amp, pos, &kk, &kb);
+            const double a_max = cell_max(d, amp, &use[i], comb, e_lo, e_hi, &kk, &kb);
             const double L = line_evidence(a_max / use[i].floor, kk, use[i].nf, use[i].j);
             sum += L;
-            top = fmax(top, L);
+            top_l = fmax(top_l, L);
         }
-        if (sum - top > best_t) {
-            best_t = sum - top;
-            best_eps = eps;
+        if (sum - top_l > best_t) {
+            best_t = sum - top_l;
+            best_lo = e_lo;
+            best_hi = e_hi;
         }
     }
-    const size_t n_slips = 1 + (size_t)floor(2.0 * c->tol_rel * c_top / ((2.0 * w + 1.0) * df));
-    double lp = reb_diag_log_sf(best_t, m) / LN10 + log10((double)n_slips);
+    double lp = reb_diag_log_sf(best_t, m) / LN10 + log10((double)n_cells);
     if (!(lp < 0.0)) lp = 0.0;
     res->log10_p = lp;
     res->score = lp < 0.0 ? -lp : 0.0;
-    res->slip = best_eps;
+    res->slip = 0.5 * (best_lo + best_hi);
     res->statistic = best_t;
-    res->n_slips = n_slips;
-    /* the lines at the best slip */
+    res->n_slips = n_cells;
+    /* the lines of the best cell */
     for (size_t i = 0; i < m; i++) {
         reb_diag_line *l = &res->lines[i];
         l->harmonic = use[i].h;
         l->sideband = use[i].s;
-        l->position = use[i].h * comb->f1 * (1.0 + best_eps) + use[i].s * comb->f_mod;
+        l->position = use[i].h * comb->f1 * (1.0 + res->slip) + use[i].s * comb->f_mod;
         l->floor = use[i].floor;
         size_t kk, kbest;
-        l->amplitude = window_max(d, amp, l->position, &kk, &kbest);
+        l->amplitude = cell_max(d, amp, &use[i], comb, best_lo, best_hi, &kk, &kbest);
         l->f_found = (double)kbest * df;
         l->ratio = l->amplitude / l->floor;
         l->log10_p = -line_evidence(l->ratio, kk, use[i].nf, use[i].j) / LN10;
