@@ -178,6 +178,34 @@ static void test_noise(void **state)
     reb_kurtogram_destroy(k);
 }
 
+/* The envelope-spectrum criterion on white noise: 0 within its sampling error (the same estimator
+ * on the m/2 exponential bin powers of the squared envelope's spectrum: sd 2 / sqrt(m/2)), 5 sd. */
+static void test_envspec_noise(void **state)
+{
+    (void)state;
+    const size_t n = 1u << 16;
+    double *x = test_calloc_d(n);
+    add_noise(x, n, 1.3, SEED + 13);
+    reb_kurtogram_config c = reb_kurtogram_config_default(n, 20000.0);
+    c.levels = 6;
+    c.criterion = REB_KURTOGRAM_ENVELOPE_SPECTRUM;
+    reb_kurtogram *k;
+    assert_int_equal(reb_kurtogram_create(&k, &c), REB_OK);
+    assert_int_equal(reb_kurtogram_execute(k, x, NULL), REB_OK);
+    double worst = 0.0;
+    for (size_t r = 0; r < reb_kurtogram_rows(k); r++) {
+        const double m = (double)n / (double)reb_kurtogram_row_bands(k, r) - 16.0, sd = 2.0 / sqrt(m / 2.0);
+        for (size_t j = 0; j < reb_kurtogram_row_bands(k, r); j++) {
+            double z = fabs(reb_kurtogram_row(k, r)[j]) / sd;
+            worst = fmax(worst, z);
+            if (z > 5.0) fail_msg("row %zu band %zu: K_es = %g, %.1f sd of 0", r, j, reb_kurtogram_row(k, r)[j], z);
+        }
+    }
+    print_message("envelope-spectrum criterion on white noise: largest %.2f sampling sd\n", worst);
+    reb_kurtogram_destroy(k);
+    free(x);
+}
+
 /* Antoni 2007 Sec. 5: a resonance at 6300 Hz (decay 1 ms) struck every 12.3 ms with 2 % jitter,
  * buried in white noise; a strong tone at 1000 Hz and a stationary noise band at 2500 Hz far
  * stronger than the impacts. The chosen band contains the resonance and is narrower than the whole
@@ -271,8 +299,48 @@ static void test_generated(void **state)
     free(pulse);
 }
 
+/* The paper's 1000 rpm (impacts every 12.3 ms, while the SYNTHETIC pulse's modes ring for 22-68 ms):
+ * the resonance bands' envelopes are sawtooths that hardly leave their mean, so Antoni's criterion
+ * finds nothing there (printed), while the envelope-spectrum criterion chooses the band of the
+ * 6.3 kHz resonance (asserted), with the 1 kHz width, above 500 Hz and below fs / 2.56. */
+static void test_generated_paper_speed(void **state)
+{
+    (void)state;
+    reb_gen_config g = reb_gen_config_default();
+    g.speed.kind = REB_SPEED_CONSTANT;
+    g.snr_db = 0.0;
+    double *pulse;
+    size_t np, n_imp;
+    assert_int_equal(reb_pulse_builtin(g.fs_hz, &pulse, &np), REB_OK);
+    reb_synth *s;
+    assert_int_equal(reb_synth_create(&s, &g, pulse, np), REB_OK);
+    const size_t n = reb_synth_length(s);
+    double *x = test_calloc_d(n);
+    int rc = reb_synth_run(s, x, NULL, NULL, NULL, 0, &n_imp);
+    assert_true(rc == REB_OK || rc == REB_ERANGE);
+    for (int crit = 0; crit < 2; crit++) {
+        reb_kurtogram_config c = reb_kurtogram_config_default(n, g.fs_hz);
+        c.levels = 6;
+        c.min_bw_hz = 1000.0;
+        c.f_lo_hz = 500.0;
+        c.f_hi_hz = g.fs_hz / 2.56;
+        c.criterion = crit ? REB_KURTOGRAM_ENVELOPE_SPECTRUM : REB_KURTOGRAM_KURTOSIS;
+        reb_kurtogram *k;
+        reb_kurtogram_band b;
+        assert_int_equal(reb_kurtogram_create(&k, &c), REB_OK);
+        assert_int_equal(reb_kurtogram_execute(k, x, &b), REB_OK);
+        print_message("paper speed, 0 dB, %s criterion: %.0f..%.0f Hz, value %.2f\n", crit ? "envelope-spectrum" : "kurtosis",
+                      b.lo_hz, b.hi_hz, b.kurtosis);
+        if (crit) assert_true(b.lo_hz <= 6300.0 && 6300.0 < b.hi_hz);
+        reb_kurtogram_destroy(k);
+    }
+    reb_synth_destroy(s);
+    free(x);
+    free(pulse);
+}
+
 /* The independent numpy/scipy computation of the same filter bank (tests/support/kurtogram_check.py)
- * on a record with impacts, a tone and noise: every cell within 1e-9. */
+ * on a record with impacts, a tone and noise: every cell within 1e-9, with both criteria. */
 static void test_oracle(void **state)
 {
     (void)state;
@@ -283,8 +351,6 @@ static void test_oracle(void **state)
     add_impacts(x, n, fs, 3100.0, 0.0015, 0.0097, 0.02, 1.0, SEED + 5);
     for (size_t i = 0; i < n; i++) x[i] += 0.8 * cos(2.0 * PI * 440.0 * (double)i / fs) + 0.25;
     add_noise(x, n, 0.3, SEED + 6);
-    reb_kurtogram *k = make(n, fs, L);
-    assert_int_equal(reb_kurtogram_execute(k, x, NULL), REB_OK);
     char *dir = test_mkdtemp("kurtogram");
     assert_non_null(dir);
     char px[4200], pm[4200], arg[8600];
@@ -294,19 +360,28 @@ static void test_oracle(void **state)
     assert_non_null(f);
     assert_int_equal(fwrite(x, sizeof *x, n, f), n);
     fclose(f);
-    f = fopen(pm, "wb");
-    assert_non_null(f);
-    for (size_t r = 0; r < reb_kurtogram_rows(k); r++) {
-        size_t nb = reb_kurtogram_row_bands(k, r);
-        assert_int_equal(fwrite(reb_kurtogram_row(k, r), sizeof(double), nb, f), nb);
+    int rc = 0;
+    for (int crit = 0; crit < 2 && rc == 0; crit++) {
+        reb_kurtogram_config c = reb_kurtogram_config_default(n, fs);
+        c.levels = L;
+        c.criterion = crit ? REB_KURTOGRAM_ENVELOPE_SPECTRUM : REB_KURTOGRAM_KURTOSIS;
+        reb_kurtogram *k;
+        assert_int_equal(reb_kurtogram_create(&k, &c), REB_OK);
+        assert_int_equal(reb_kurtogram_execute(k, x, NULL), REB_OK);
+        f = fopen(pm, "wb");
+        assert_non_null(f);
+        for (size_t r = 0; r < reb_kurtogram_rows(k); r++) {
+            size_t nb = reb_kurtogram_row_bands(k, r);
+            assert_int_equal(fwrite(reb_kurtogram_row(k, r), sizeof(double), nb, f), nb);
+        }
+        fclose(f);
+        reb_kurtogram_destroy(k);
+        snprintf(arg, sizeof arg, "'%s' '%s' %u %s", px, pm, L, crit ? "envelope" : "kurtosis");
+        rc = test_python("kurtogram_check.py", arg);
     }
-    fclose(f);
-    snprintf(arg, sizeof arg, "'%s' '%s' %u", px, pm, L);
-    int rc = test_python("kurtogram_check.py", arg);
     test_rmtree(dir);
     free(dir);
     free(x);
-    reb_kurtogram_destroy(k);
     if (rc == 77) skip();
     assert_int_equal(rc, 0);
 }
@@ -382,6 +457,9 @@ static void test_errors(void **state)
     c.f_lo_hz = 300.0;
     c.f_hi_hz = 200.0;
     assert_int_equal(reb_kurtogram_create(&k, &c), REB_EINVAL);
+    c.f_lo_hz = c.f_hi_hz = 0.0;
+    c.criterion = (reb_kurtogram_criterion)5;
+    assert_int_equal(reb_kurtogram_create(&k, &c), REB_EINVAL);
     reb_kurtogram_destroy(NULL);
 
     reb_sk *s = (reb_sk *)1;
@@ -452,6 +530,7 @@ int main(void)
         cmocka_unit_test(test_tone),         cmocka_unit_test(test_noise),
         cmocka_unit_test(test_worked_case),  cmocka_unit_test(test_generated),
         cmocka_unit_test(test_oracle),       cmocka_unit_test(test_selection),
+        cmocka_unit_test(test_envspec_noise), cmocka_unit_test(test_generated_paper_speed),
         cmocka_unit_test(test_errors),       cmocka_unit_test(test_sk),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

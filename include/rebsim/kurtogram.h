@@ -48,6 +48,26 @@
  * input sample, plus one real FFT pair of n for the analytic signal; memory about 64 bytes per
  * sample.
  *
+ * ---- The envelope-spectrum criterion ----
+ * The kurtosis of a band's complex envelope is large when the band holds isolated transients. When
+ * the structure rings longer than the time between impacts (the built-in pulse's modes decay in
+ * 22-68 ms, the paper's impacts come every 12.3 ms), the resonance band's envelope is a sawtooth
+ * that hardly leaves its mean: K is negative there (close to a tone's -1), the band where the
+ * fault is plainest reads as the least impulsive, and the largest K falls on a band of noise
+ * (docs/diagnose.md, "What the kurtogram finds on the hybrid model"). The envelope's periodicity
+ * still shows in its spectrum: a few lines holding most of the energy. REB_KURTOGRAM_ENVELOPE_SPECTRUM
+ * measures that, the criterion of Barszcz & Jablonski's protrugram ("A novel method for the
+ * optimal band selection for vibration signal demodulation and comparison with the Kurtogram",
+ * MSSP 25 (2011) 431-451) and of Wang et al.'s enhanced kurtogram (MSSP 35 (2013) 176-199), here
+ * on the same tree and with the same selection rule. With e = |c|^2 - <|c|^2> over the band's
+ * samples after the first 16, p_k = |DFT(e)_k|^2 for k = 1..K (the envelope frequencies up to
+ * es_max_hz, whole blocks of B = 32 bins), each divided by the mean of its block, q_k = p_k / <p>:
+ *    K_es = (B + 1) / B <q^2> - 2
+ * The block means take out the envelope spectrum's slow shape (for band-limited noise it falls
+ * linearly to 0 at the band width, which alone would read 2/3); for noise the p_k are exponential,
+ * E<q^2> = 2 B / (B + 1) exactly (a flat Dirichlet), so K_es is 0 on average; lines make it large.
+ * It costs one real FFT of each band's length (about one FFT of n per row).
+ *
  * ---- STFT spectral kurtosis (J. Antoni, "The spectral kurtosis: a useful tool for
  * characterising non-stationary signals", MSSP 20 (2006) 282-307, Eq. 17) ----
  *    SK(f_k) = <|X_i(f_k)|^4> / <|X_i(f_k)|^2>^2 - 2
@@ -73,6 +93,12 @@
 extern "C" {
 #endif
 
+/* What is measured in each band of the tree. */
+typedef enum {
+    REB_KURTOGRAM_KURTOSIS = 0,         /* Antoni's: the kurtosis of the complex envelope (above) */
+    REB_KURTOGRAM_ENVELOPE_SPECTRUM     /* the kurtosis of the squared envelope's spectrum (below) */
+} reb_kurtogram_criterion;
+
 /* The deepest tree the object accepts (bands of fs_hz / 2^17). */
 #define REB_KURTOGRAM_MAX_LEVELS 16u
 
@@ -85,6 +111,9 @@ typedef struct {
     double f_lo_hz;    /* selection: only bands whose lower edge is >= f_lo_hz; default 0 */
     double f_hi_hz;    /* selection: only bands whose upper edge is <= f_hi_hz; 0 (default) = the
                           Nyquist frequency */
+    reb_kurtogram_criterion criterion; /* default REB_KURTOGRAM_KURTOSIS */
+    double es_max_hz;  /* envelope-spectrum criterion: only envelope frequencies up to this (Hz, the
+                          range a diagnosis reads; >= 0); default 0 = the whole envelope spectrum */
 } reb_kurtogram_config;
 
 /* n samples at fs_hz, 7 levels, no selection limits. */

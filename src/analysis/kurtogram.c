@@ -42,6 +42,11 @@ struct reb_kurtogram {
     fftw_complex *spec;  /* [n/2 + 1] */
     fftw_plan fwd, inv;
     double power_floor;  /* POWER_FLOOR x the record's mean square, for the current execute */
+    /* envelope-spectrum criterion: one r2c plan per row (its bands' length less SKIP) */
+    size_t *row_len;     /* [rows] samples of a band of the row */
+    fftw_plan *es_plan;  /* [rows], NULL for the kurtosis criterion */
+    double *es_in;       /* [longest] squared envelope */
+    fftw_complex *es_out;
 };
 
 struct reb_sk {
@@ -189,6 +194,61 @@ static double kurt_cplx(const double *re, const double *im, size_t n, size_t ski
     return s4 / (s2 * s2) - 2.0;
 }
 
+/* The envelope-spectrum criterion (kurtogram.h): the squared envelope e = |c|^2 - <|c|^2> over
+ * c[skip..n-1], its bin powers p_k = |DFT(e)_k|^2 for k = 1 .. K (K: the bins up to es_max_hz, at
+ * most (n - skip) / 2, in whole blocks of ES_BLOCK), each divided by the mean of its block,
+ * q_k = p_k / <p>_block, and K_es = (B + 1) / B <q^2> - 2. The block means take out the envelope
+ * spectrum's slow shape (for band-limited noise it falls linearly to 0 at the band width, which
+ * alone would read 2/3); for exponential p (noise) E<q^2> = 2 B / (B + 1) exactly (the block's q are
+ * B times a flat Dirichlet), so K_es is 0 for noise on average and large when a few lines hold the
+ * envelope's energy. */
+#define ES_BLOCK 32
+
+static double kurt_envspec(reb_kurtogram *k, size_t row, const double *re, const double *im, size_t n)
+{
+    const size_t m = n - SKIP;
+    double mean = 0.0;
+    for (size_t i = 0; i < m; i++) {
+        const double a = re[SKIP + i], b = im[SKIP + i];
+        k->es_in[i] = a * a + b * b;
+        mean += k->es_in[i];
+    }
+    mean /= (double)m;
+    if (!(mean > k->power_floor)) return 0.0;
+    for (size_t i = 0; i < m; i++) k->es_in[i] -= mean;
+    fftw_execute_dft_r2c(k->es_plan[row], k->es_in, k->es_out);
+    /* bins up to es_max_hz: the bin spacing is the record's, fs / n_record, at every level */
+    size_t kmax = m / 2;
+    if (k->cfg.es_max_hz > 0.0) {
+        const double lim = floor(k->cfg.es_max_hz * (double)k->cfg.n / k->cfg.fs_hz);
+        if (lim < (double)kmax) kmax = (size_t)lim;
+    }
+    const size_t blocks = kmax / ES_BLOCK;
+    if (blocks == 0) return 0.0;
+    double sq = 0.0;
+    for (size_t b = 0; b < blocks; b++) {
+        double p[ES_BLOCK], pm = 0.0;
+        for (size_t i = 0; i < ES_BLOCK; i++) {
+            const double *z = k->es_out[1 + b * ES_BLOCK + i];
+            p[i] = z[0] * z[0] + z[1] * z[1];
+            pm += p[i];
+        }
+        pm /= ES_BLOCK;
+        if (!(pm > 0.0)) continue;
+        for (size_t i = 0; i < ES_BLOCK; i++) sq += (p[i] / pm) * (p[i] / pm);
+    }
+    sq /= (double)(blocks * ES_BLOCK);
+    return (ES_BLOCK + 1.0) / ES_BLOCK * sq - 2.0;
+}
+
+/* The configured criterion of a band of `row` whose complex envelope is (re, im)[n]. */
+static double band_value(reb_kurtogram *k, size_t row, const double *re, const double *im, size_t n)
+{
+    if (n <= SKIP + 8) return 0.0;
+    if (k->cfg.criterion == REB_KURTOGRAM_ENVELOPE_SPECTRUM) return kurt_envspec(k, row, re, im, n);
+    return kurt_cplx(re, im, n, SKIP, k->power_floor);
+}
+
 /* ---- configuration and object ---- */
 
 reb_kurtogram_config reb_kurtogram_config_default(size_t n, double fs_hz)
@@ -235,6 +295,10 @@ int reb_kurtogram_create(reb_kurtogram **out, const reb_kurtogram_config *cfg)
         !isfinite(c->f_hi_hz) || c->f_hi_hz < 0.0)
         return reb__error(REB_EINVAL, "kurtogram: selection limits must be finite and >= 0 (min_bw %g, "
                           "f_lo %g, f_hi %g Hz)", c->min_bw_hz, c->f_lo_hz, c->f_hi_hz);
+    if (c->criterion != REB_KURTOGRAM_KURTOSIS && c->criterion != REB_KURTOGRAM_ENVELOPE_SPECTRUM)
+        return reb__error(REB_EINVAL, "kurtogram: unknown criterion %d", (int)c->criterion);
+    if (!isfinite(c->es_max_hz) || c->es_max_hz < 0.0)
+        return reb__error(REB_EINVAL, "kurtogram: es_max_hz %g must be finite and >= 0 (0 = all)", c->es_max_hz);
     if (c->f_hi_hz > 0.0 && c->f_hi_hz <= c->f_lo_hz)
         return reb__error(REB_EINVAL, "kurtogram: f_hi %g Hz must exceed f_lo %g Hz", c->f_hi_hz,
                           c->f_lo_hz);
@@ -306,6 +370,35 @@ int reb_kurtogram_create(reb_kurtogram **out, const reb_kurtogram_config *cfg)
         rc = reb__error(REB_EINTERNAL, "FFTW could not plan the Hilbert transform of %zu samples", n);
         goto fail;
     }
+    /* the length of a band in each row: n halved per depth, a third of it for the three-band rows */
+    k->row_len = reb__malloc_array(k->rows, sizeof *k->row_len);
+    if (!k->row_len) goto fail;
+    len = n;
+    for (unsigned d = 0; d <= L; d++) {
+        k->row_len[row_dyadic(d)] = len;
+        if (d + 2 <= L) k->row_len[row_ternary(d)] = len / 3;
+        len /= 2;
+    }
+    if (c->criterion == REB_KURTOGRAM_ENVELOPE_SPECTRUM) {
+        k->es_plan = reb__calloc_array(k->rows, sizeof *k->es_plan);
+        k->es_in = fftw_malloc(n * sizeof *k->es_in);
+        k->es_out = fftw_malloc((n / 2 + 1) * sizeof *k->es_out);
+        if (!k->es_plan || !k->es_in || !k->es_out) {
+            rc = reb__error(REB_ENOMEM, "out of memory (kurtogram of %zu samples)", n);
+            goto fail;
+        }
+        int planned = 1;
+        reb__fftw_lock();
+        for (size_t r = 0; r < k->rows && planned; r++) {
+            k->es_plan[r] = fftw_plan_dft_r2c_1d((int)(k->row_len[r] - SKIP), k->es_in, k->es_out, FFTW_ESTIMATE);
+            planned = k->es_plan[r] != NULL;
+        }
+        reb__fftw_unlock();
+        if (!planned) {
+            rc = reb__error(REB_EINTERNAL, "FFTW could not plan the envelope spectra of the kurtogram's bands");
+            goto fail;
+        }
+    }
     design_filters(k);
     *out = k;
     return REB_OK;
@@ -320,7 +413,13 @@ void reb_kurtogram_destroy(reb_kurtogram *k)
     reb__fftw_lock();
     if (k->fwd) fftw_destroy_plan(k->fwd);
     if (k->inv) fftw_destroy_plan(k->inv);
+    for (size_t r = 0; k->es_plan && r < k->rows; r++)
+        if (k->es_plan[r]) fftw_destroy_plan(k->es_plan[r]);
     reb__fftw_unlock();
+    free(k->es_plan);
+    fftw_free(k->es_in);
+    fftw_free(k->es_out);
+    free(k->row_len);
     fftw_free(k->spec);
     for (unsigned d = 0; d <= REB_KURTOGRAM_MAX_LEVELS; d++)
         for (int side = 0; side < 2; side++) {
@@ -352,14 +451,14 @@ static void node(reb_kurtogram *k, unsigned d, size_t p, cbuf s, size_t len)
         double *row = k->k_map + k->row_off[row_ternary(d)];
         size_t m = split3(s, len, k->tr, k->ti, k->tern);
         for (size_t b = 0; b < 3; b++)
-            row[3 * p + b] = kurt_cplx(k->tern[b].re, k->tern[b].im, m, SKIP, k->power_floor);
+            row[3 * p + b] = band_value(k, row_ternary(d), k->tern[b].re, k->tern[b].im, m);
     }
     if (d == L) return;
     cbuf *c = k->depth[d + 1];
     double *row = k->k_map + k->row_off[row_dyadic(d + 1)];
     size_t m = split2(s, len, k->hr, k->hi, c[0], c[1]);
     for (size_t side = 0; side < 2; side++) {
-        row[2 * p + side] = kurt_cplx(c[side].re, c[side].im, m, SKIP, k->power_floor);
+        row[2 * p + side] = band_value(k, row_dyadic(d + 1), c[side].re, c[side].im, m);
         node(k, d + 1, 2 * p + side, c[side], m);
     }
 }
@@ -379,7 +478,7 @@ static double level0(reb_kurtogram *k)
     fftw_execute(k->inv);
     const double inv_n = 1.0 / (double)n;
     for (size_t i = 0; i < n; i++) k->hil[i] *= inv_n;
-    return kurt_cplx(k->xc, k->hil, n, SKIP, k->power_floor);
+    return band_value(k, 0, k->xc, k->hil, n);
 }
 
 static void band_of(const reb_kurtogram *k, size_t row, size_t band, reb_kurtogram_band *b)
