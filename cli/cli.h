@@ -7,6 +7,7 @@
 #include <stdint.h>
 
 #include "rebsim/io.h"
+#include "rebsim/results.h"
 
 #define REB_CLI_PI 3.14159265358979323846
 
@@ -80,5 +81,32 @@ void cli_parser_init(cli_parser *p, int argc, char **argv);
 /* Returns an option id, 0 at the end, -1 on error (message printed). Positional arguments are
  * collected in p->positional. "-o" is accepted as an alias of "--output", "-h" of "--help". */
 int cli_next_opt(cli_parser *p, const char *cmd, const cli_opt *opts);
+
+/* The program's argv (set by main). */
+extern char **cli_main_argv;
+/* When the arrays a command will read through malloc take about `bytes`, and that is large (16 MiB
+ * or more), restart the program once with glibc's malloc on transparent huge pages (see
+ * cli_util.c); returns only when it does not restart. */
+void cli_restart_with_huge_pages(size_t bytes);
+
+/* ---- the analysis pipeline's output (cli_results.c) ---- */
+
+/* An emit callback of reb_pipeline_config writing each table into res, except those named in skip
+ * (a NULL-terminated list, or NULL). */
+typedef struct {
+    reb_results *res;
+    const char *const *skip;
+} cli_results;
+int cli_results_emit(void *ctx, const reb_results_table *t);
+
+/* Every number and string of the summary JSON as attributes of res (objects as groups, the
+ * elements of an array of objects as groups h<harmonic> or i<index>). Returns the codes of
+ * reb_results_attr_*, REB_EINVAL for text that is not JSON. */
+int cli_results_summary_attrs(reb_results *res, const char *summary_json);
+
+/* Print the library's last error; a message opening with a configuration field named in
+ * fields[i][0] ("envelope.hp_hz: ...") names the option fields[i][1] instead ("--hp: ..."), any
+ * other is prefixed by what. Returns REB_EXIT_FAIL. */
+int cli_pipeline_error(const char *cmd, const char *what, int code, const char *const (*fields)[2], size_t n_fields);
 
 #endif
