@@ -16,9 +16,10 @@
  * only round-off (a band-limited record's stop band) are raised to the same level as the others:
  * that is the method; band-limit y afterwards (the envelope's band-pass) if needed.
  *
- * Object: create plans the transforms (FFTW_ESTIMATE under the library's planner lock) and holds
- * one buffer of n + 2 doubles; execute never allocates and may run in several threads on different
- * objects at once.
+ * Object: create plans the transforms (the analysis chain's real-transform engine: FFTW plans of
+ * about sqrt(n) for large even n, docs/analysis.md) and holds one buffer of n + 2 doubles; execute
+ * never allocates and may run in several threads on different objects at once. The analysis
+ * pipeline (analysis.h, prewhiten = 1) whitens its record the same way, in its own work buffer.
  *
  * Copyright (C) 2026 the rebsim authors. SPDX-License-Identifier: GPL-3.0-or-later
  */

@@ -105,6 +105,12 @@ reb__rfft *reb__envchain_rfft(reb__envchain *e);
 int reb__envchain_run(reb__envchain *e, const reb__source *src, double *buf, double *amp, unsigned threads,
                       const reb__env_hooks *hooks);
 
+/* ---- cepstral pre-whitening (prewhiten.c) ---- */
+
+/* The record in buf[reb__rfft_buflen(n)] (n = reb__rfft_n(t)) whitened in place: prewhiten.h's y.
+ * Returns REB_OK or REB_ENODATA (a constant record). */
+int reb__prewhiten_buf(reb__rfft *t, double *buf, unsigned threads);
+
 /* ---- order tracking (order.c) ---- */
 
 /* 1 when v >= 1 has no prime factor above 7; the largest such value <= v (v >= 1). */

@@ -38,9 +38,8 @@ struct reb_kurtogram {
     double *xc;          /* [n] record minus its mean */
     cbuf depth[REB_KURTOGRAM_MAX_LEVELS + 1][2]; /* the two children made at each depth >= 1 */
     cbuf tern[3];        /* [n / 3] the three-band children of one node */
-    double *hil;         /* [n] Hilbert transform (FFT in/out, in place with spec) */
-    fftw_complex *spec;  /* [n/2 + 1] */
-    fftw_plan fwd, inv;
+    reb__rfft *ft;       /* the record's real transform (rfft_internal.h) */
+    double *hil;         /* [reb__rfft_buflen(n)]: the record, its spectrum, its Hilbert transform */
     double power_floor;  /* POWER_FLOOR x the record's mean square, for the current execute */
     /* envelope-spectrum criterion: one r2c plan per row (its bands' length less SKIP) */
     size_t *row_len;     /* [rows] samples of a band of the row */
@@ -356,20 +355,9 @@ int reb_kurtogram_create(reb_kurtogram **out, const reb_kurtogram_config *cfg)
         k->tern[b].im = reb__malloc_array(n / 3, sizeof(double));
         if (!k->tern[b].re || !k->tern[b].im) goto fail;
     }
-    k->spec = fftw_malloc(reb_spectrum_len(n) * sizeof *k->spec);
-    k->hil = (double *)k->spec;
-    if (!k->spec) {
-        reb__error(REB_ENOMEM, "out of memory (kurtogram of %zu samples)", n);
-        goto fail;
-    }
-    reb__fftw_lock();
-    k->fwd = fftw_plan_dft_r2c_1d((int)n, k->hil, k->spec, FFTW_ESTIMATE);
-    k->inv = fftw_plan_dft_c2r_1d((int)n, k->spec, k->hil, FFTW_ESTIMATE);
-    reb__fftw_unlock();
-    if (!k->fwd || !k->inv) {
-        rc = reb__error(REB_EINTERNAL, "FFTW could not plan the Hilbert transform of %zu samples", n);
-        goto fail;
-    }
+    if ((rc = reb__rfft_create(&k->ft, n, 1))) goto fail;
+    rc = REB_ENOMEM;
+    if (!(k->hil = reb__rfft_buf_alloc(n))) goto fail;
     /* the length of a band in each row: n halved per depth, a third of it for the three-band rows */
     k->row_len = reb__malloc_array(k->rows, sizeof *k->row_len);
     if (!k->row_len) goto fail;
@@ -410,9 +398,9 @@ fail:
 void reb_kurtogram_destroy(reb_kurtogram *k)
 {
     if (!k) return;
+    reb__rfft_destroy(k->ft);
+    reb__rfft_buf_free(k->hil);
     reb__fftw_lock();
-    if (k->fwd) fftw_destroy_plan(k->fwd);
-    if (k->inv) fftw_destroy_plan(k->inv);
     for (size_t r = 0; k->es_plan && r < k->rows; r++)
         if (k->es_plan[r]) fftw_destroy_plan(k->es_plan[r]);
     reb__fftw_unlock();
@@ -420,7 +408,6 @@ void reb_kurtogram_destroy(reb_kurtogram *k)
     fftw_free(k->es_in);
     fftw_free(k->es_out);
     free(k->row_len);
-    fftw_free(k->spec);
     for (unsigned d = 0; d <= REB_KURTOGRAM_MAX_LEVELS; d++)
         for (int side = 0; side < 2; side++) {
             free(k->depth[d][side].re);
@@ -463,19 +450,14 @@ static void node(reb_kurtogram *k, unsigned d, size_t p, cbuf s, size_t len)
     }
 }
 
-/* Level 0: kurtosis of the analytic signal xc + j H{xc} (Hilbert transform by FFT). */
+/* Level 0: the analytic signal xc + j H{xc} (Hilbert transform by FFT, the envelope's). */
 static double level0(reb_kurtogram *k)
 {
-    const size_t n = k->cfg.n, nb = reb_spectrum_len(n);
+    const size_t n = k->cfg.n;
     memcpy(k->hil, k->xc, n * sizeof *k->hil);
-    fftw_execute(k->fwd);
-    for (size_t i = 0; i < nb; i++) {
-        int edge = (i == 0) || (n % 2 == 0 && i == n / 2);
-        double re = k->spec[i][0], im = k->spec[i][1];
-        k->spec[i][0] = edge ? 0.0 : im; /* -j sgn(f) X */
-        k->spec[i][1] = edge ? 0.0 : -re;
-    }
-    fftw_execute(k->inv);
+    reb__rfft_forward(k->ft, k->hil, 1);
+    reb__rfft_hilbert(k->ft, k->hil, 1);
+    reb__rfft_inverse(k->ft, k->hil, 1);
     const double inv_n = 1.0 / (double)n;
     for (size_t i = 0; i < n; i++) k->hil[i] *= inv_n;
     return band_value(k, 0, k->xc, k->hil, n);

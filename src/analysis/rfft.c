@@ -401,6 +401,26 @@ void reb__rfft_hilbert(reb__rfft *t, double *buf, unsigned threads)
     if (t->n % 2 == 0) buf[2 * (nc - 1)] = buf[2 * (nc - 1) + 1] = 0.0;
 }
 
+size_t reb__rfft_unit(reb__rfft *t, double *buf)
+{
+    /* layout-free, as the Hilbert transform: every complex position but DC and (n even) Nyquist */
+    const size_t nc = reb__rfft_buflen(t->n) / 2, last = t->n % 2 == 0 ? nc - 1 : nc;
+    size_t m = 0;
+    buf[0] = buf[1] = 0.0;
+    for (size_t p = 1; p < last; p++) {
+        double *z = buf + 2 * p, a = hypot(z[0], z[1]);
+        if (!(a > 0.0)) {
+            z[0] = z[1] = 0.0;
+            continue;
+        }
+        z[0] /= a;
+        z[1] /= a;
+        m += 2;
+    }
+    if (last < nc) buf[2 * last] = buf[2 * last + 1] = 0.0;
+    return m;
+}
+
 void reb__rfft_bin(const reb__rfft *t, const double *buf, size_t k, double *re, double *im)
 {
     size_t p = (!t->fourstep || k == t->M) ? k : reb__pos(t, k);

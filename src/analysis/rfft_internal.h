@@ -50,6 +50,10 @@ void reb__rfft_forward(reb__rfft *t, double *buf, unsigned threads);
 void reb__rfft_inverse(reb__rfft *t, double *buf, unsigned threads);
 /* Hilbert transform in the spectrum: X_k <- -j X_k for 0 < k < n/2, X_0 and (n even) X_n/2 <- 0. */
 void reb__rfft_hilbert(reb__rfft *t, double *buf, unsigned threads);
+/* Cepstral pre-whitening in the spectrum (prewhiten.h): X_k <- X_k / |X_k| for 0 < k < n/2 (0 where
+ * X_k = 0), X_0 and (n even) X_n/2 <- 0. Returns the number of non-zero bins of the two-sided
+ * spectrum (each interior bin twice), M of prewhiten.h. One thread (a pass over the bins). */
+size_t reb__rfft_unit(reb__rfft *t, double *buf);
 /* amp[k] = c_k |X_k| / sum_w, k = 0 .. n/2, c_k = 1 at DC and (n even) Nyquist, else 2: the
  * one-sided amplitude scaling of spectrum.h. amp (natural order) must not overlap buf. */
 void reb__rfft_amplitude(reb__rfft *t, const double *buf, double sum_w, double *amp, unsigned threads);
