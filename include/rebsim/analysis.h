@@ -10,10 +10,12 @@
  *   2. the full-resolution spectrum of the record (Sec. 3.1), the spectral mask of the base pulse
  *      trimmed to the mean impact period with the comparison (Sec. 3.1.1), optionally a Welch
  *      average;
- *   3. the envelope and the envelope spectrum (Sec. 3.1.2), the fault lines (harmonics, prominence,
- *      sharpness) and the strongest line;
+ *   3. optionally the cepstral pre-whitening of the record and the envelope's band chosen by the
+ *      fast kurtogram (config.prewhiten, config.band; docs/diagnose.md); the envelope and the
+ *      envelope spectrum (Sec. 3.1.2), the fault lines (harmonics, prominence, sharpness), the
+ *      strongest line, and optionally the fault-class evidence (config.diagnose);
  *   4. per marker set, angular resampling and the envelope order spectrum (Sec. 3.2.4-3.2.5) with
- *      the sharpness of each fault-order harmonic.
+ *      the sharpness of each fault-order harmonic, and optionally its fault-class evidence.
  * It fills a report (reb_pipeline_report: every number of rebsim analyze's summary.json) and hands
  * out every array as a table with its axis and units (reb_results_table of results.h): streamed to
  * an emit callback as soon as it is computed (the array is freed after the call, so memory stays
@@ -69,7 +71,9 @@
 #include <stddef.h>
 
 #include "rebsim/bearing.h"
+#include "rebsim/diagnose.h"
 #include "rebsim/envelope.h"
+#include "rebsim/kurtogram.h"
 #include "rebsim/error.h"
 #include "rebsim/marker.h"
 #include "rebsim/order.h"
@@ -81,6 +85,9 @@ extern "C" {
 #endif
 
 #define REB_PIPELINE_MAX_BANDS 32
+
+/* Band selection of the envelope (reb_pipeline_config.band.select). */
+enum { REB_PIPELINE_BAND_FIXED = 0, REB_PIPELINE_BAND_KURTOGRAM = 1 };
 
 /* Long arrays a run may leave out of its tables (flags of reb_pipeline_config.arrays). */
 enum {
@@ -142,7 +149,51 @@ typedef struct {
         int antialias_order;      /* 1..16, default 8 */
         double sharpness_band_order; /* half band of the sharpness measure in orders, (0, 10];
                                         default 0.25 */
+        int track;                /* 1 (default): order tracking per marker set; 0: the marker sets
+                                     and their speeds only, no angle-domain records */
     } order;
+
+    /* Band selection (docs/diagnose.md). REB_PIPELINE_BAND_FIXED demodulates envelope.hp_hz ..
+     * envelope.bp_hi_hz. REB_PIPELINE_BAND_KURTOGRAM demodulates the band the fast kurtogram
+     * (kurtogram.h) chooses on the record (the pre-whitened one with prewhiten = 1; its first
+     * max_samples): `levels` levels, the criterion (for the envelope-spectrum criterion up to the
+     * envelope's lp_hz), among the bands at least min_bw_hz wide with edges in [f_lo_hz, f_hi_hz].
+     * The envelope's hp_hz and bp_hi_hz (and the order tracking's) become the band's edges (0 for
+     * an edge at DC or at Nyquist); lp_hz and the filter orders stay. The map is the table
+     * "kurtogram" (reb_kurtogram_table). */
+    struct {
+        int select;               /* REB_PIPELINE_BAND_FIXED (default) or REB_PIPELINE_BAND_KURTOGRAM */
+        reb_kurtogram_criterion criterion; /* default REB_KURTOGRAM_ENVELOPE_SPECTRUM: Antoni's
+                                     kurtosis (REB_KURTOGRAM_KURTOSIS) misses resonances that ring
+                                     longer than the time between impacts (kurtogram.h) */
+        unsigned levels;          /* 1..16 and within the samples' limit; 0 (default) = 7 or the most
+                                     the samples allow */
+        double min_bw_hz;         /* >= 0; NaN (default) = 2 x envelope.lp_hz (0 without a low-pass) */
+        double f_lo_hz;           /* >= 0; NaN (default) = envelope.lp_hz */
+        double f_hi_hz;           /* > f_lo_hz, or 0 = Nyquist; NaN (default) = fs_hz / 2.56 (the
+                                     analyser convention for the band below the anti-alias filter) */
+        size_t max_samples;       /* samples the kurtogram reads, >= 256; 0 (default) = 2^21 (about
+                                     64 bytes each) */
+    } band;
+
+    /* Cepstral pre-whitening (prewhiten.h) of the record before the band selection, the envelope
+     * and the order tracking (a float32 copy of n' samples); the spectrum, mask and Welch average
+     * stay those of the record. 0 (default) or 1. */
+    int prewhiten;
+
+    /* Fault-class evidence (diagnose.h) of the envelope spectrum and of each envelope order
+     * spectrum, when enable = 1 and the mean shaft speed is known: the four classes of the bearing
+     * (diagnose.bearing with has_bearing, else fault.bearing with fault.has_bearing), and the comb
+     * of the fault (with a fault order: the class comb of fault.kind on fault.bearing, else its
+     * harmonics alone), each with its score. cfg: as reb_diag_config_default; the pipeline sets
+     * shaft_rate (the mean shaft speed in Hz; 1 in orders) and, when f_max is 0, f_max = 0.8 x
+     * envelope.lp_hz (in orders divided by the mean shaft speed; 0.4 fs_hz without a low-pass). */
+    struct {
+        int enable;               /* 0 (default) or 1 */
+        int has_bearing;          /* 1: the classes of `bearing` (no fault kind needed) */
+        reb_bearing_geometry bearing;
+        reb_diag_config cfg;
+    } diagnose;
 
     int fft_exact;     /* 0 (default): FFT-friendly lengths (above); 1: every sample and cycle */
     unsigned threads;  /* 0 (default) = every online core; else 1 .. 256 */
@@ -223,6 +274,18 @@ typedef struct {
     double peak_to_mean;   /* that bin's amplitude / the band's mean amplitude */
 } reb_pipeline_line;
 
+/* Fault-class evidence of one spectrum (diagnose.h). */
+typedef struct {
+    int done;                /* 1: diagnosed (diagnose.enable and a mean shaft speed) */
+    int has_classes;         /* the four classes (a bearing: diagnose's or fault's) */
+    reb_diag_report classes; /* scores, threshold -log10(alpha / n_tested), verdict */
+    int has_fault_comb;      /* the fault's comb (a fault order) */
+    reb_diag_comb fault_comb;
+    reb_diag_comb_result fault;
+    double fault_threshold;  /* -log10(alpha): the one-comb test */
+    int fault_detected;      /* fault.score > fault_threshold */
+} reb_pipeline_diagnosis;
+
 typedef enum {
     REB_SET_PREGENERATED = 0, /* "pregenerated" */
     REB_SET_TACHO,            /* "tacho" */
@@ -248,6 +311,8 @@ typedef struct {
     double order_bin;        /* 1 / revolutions */
     size_t n_fault_orders;   /* harmonics (with a fault order) */
     const reb_pipeline_line *fault_orders;
+    const reb_pipeline_diagnosis *diagnosis; /* of the envelope order spectrum (axis in orders);
+                                                NULL when not tracked */
 } reb_pipeline_set;
 
 typedef struct {
@@ -290,6 +355,16 @@ typedef struct {
     size_t n_notes;          /* what was skipped and why, one line each ("order tracking skipped:
                                 no speed information (markers, tacho, speed or rpm)") */
     const char *const *notes;
+    struct {
+        int kurtogram;       /* 1: the band was chosen by the kurtogram (the rest set) */
+        reb_kurtogram_criterion criterion;
+        unsigned levels;
+        size_t samples;      /* samples the kurtogram read */
+        double min_bw_hz, f_lo_hz, f_hi_hz; /* the selection limits (f_hi_hz: 0 = Nyquist) */
+        reb_kurtogram_band chosen;
+    } band;
+    int prewhitened;         /* 1: the envelope and order tracking ran on the pre-whitened record */
+    reb_pipeline_diagnosis diagnosis; /* of the envelope spectrum (axis in Hz) */
 } reb_pipeline_report;
 
 typedef struct reb_pipeline reb_pipeline;

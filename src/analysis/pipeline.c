@@ -62,6 +62,11 @@ struct reb_pipeline {
     double *amp;
     /* progress */
     double work_total, work_done;
+    /* band selection, pre-whitening, diagnosis */
+    reb_envelope_config env;  /* the run's envelope: cfg.envelope with the chosen band */
+    float *white;             /* [white_cap] the pre-whitened record */
+    size_t white_cap;
+    reb_pipeline_diagnosis set_diag[REB__NSET];
 };
 
 /* ---- configuration ---- */
@@ -88,6 +93,11 @@ reb_pipeline_config reb_pipeline_config_default(double fs_hz)
     c.order.antialias_hz = rs.antialias_hz;
     c.order.antialias_order = rs.antialias_order;
     c.order.sharpness_band_order = 0.25;
+    c.order.track = 1;
+    c.band.select = REB_PIPELINE_BAND_FIXED;
+    c.band.criterion = REB_KURTOGRAM_ENVELOPE_SPECTRUM;
+    c.band.min_bw_hz = c.band.f_lo_hz = c.band.f_hi_hz = NAN;
+    c.diagnose.cfg = reb_diag_config_default(1.0);
     c.arrays = REB_PIPELINE_ARRAYS_DEFAULT;
     return c;
 }
@@ -114,6 +124,48 @@ static int reb__check_cut(const char *field, double f, double nyq, int zero_ok)
 static int reb__check_order(const char *field, int v)
 {
     if (v < 1 || v > 16) return reb__error(REB_EINVAL, "%s: %d is outside 1..16", field, v);
+    return REB_OK;
+}
+
+/* The band selection, pre-whitening and diagnosis fields (docs/diagnose.md). */
+static int reb__check_stages(const reb_pipeline_config *c)
+{
+    const reb_pipeline_config *k = c;
+    if (k->band.select != REB_PIPELINE_BAND_FIXED && k->band.select != REB_PIPELINE_BAND_KURTOGRAM)
+        return reb__error(REB_EINVAL, "band.select: %d must be REB_PIPELINE_BAND_FIXED or _KURTOGRAM", k->band.select);
+    if (k->band.criterion != REB_KURTOGRAM_KURTOSIS && k->band.criterion != REB_KURTOGRAM_ENVELOPE_SPECTRUM)
+        return reb__error(REB_EINVAL, "band.criterion: unknown criterion %d", (int)k->band.criterion);
+    if (k->band.levels > REB_KURTOGRAM_MAX_LEVELS)
+        return reb__error(REB_EINVAL, "band.levels: %u is outside 0..%u", k->band.levels, REB_KURTOGRAM_MAX_LEVELS);
+    const double lim[3] = {k->band.min_bw_hz, k->band.f_lo_hz, k->band.f_hi_hz};
+    static const char *const lname[3] = {"band.min_bw_hz", "band.f_lo_hz", "band.f_hi_hz"};
+    for (int i = 0; i < 3; i++)
+        if (!isnan(lim[i]) && !(isfinite(lim[i]) && lim[i] >= 0.0))
+            return reb__error(REB_EINVAL, "%s: %g Hz must be >= 0 (NaN = the default)", lname[i], lim[i]);
+    if (k->band.max_samples && k->band.max_samples < 256)
+        return reb__error(REB_EINVAL, "band.max_samples: %zu must be 0 (2^21) or >= 256", k->band.max_samples);
+    if (k->prewhiten != 0 && k->prewhiten != 1) return reb__error(REB_EINVAL, "prewhiten: %d must be 0 or 1", k->prewhiten);
+    if (k->diagnose.enable != 0 && k->diagnose.enable != 1)
+        return reb__error(REB_EINVAL, "diagnose.enable: %d must be 0 or 1", k->diagnose.enable);
+    if (k->diagnose.has_bearing != 0 && k->diagnose.has_bearing != 1)
+        return reb__error(REB_EINVAL, "diagnose.has_bearing: %d must be 0 or 1", k->diagnose.has_bearing);
+    if (k->diagnose.has_bearing) {
+        int rc = reb_bearing_validate(&k->diagnose.bearing);
+        if (rc) return reb__error_context(rc, "diagnose.bearing: ");
+    }
+    if (k->diagnose.enable) {
+        /* every field but the ones the pipeline sets, through the module's own check */
+        reb_diag_config d = k->diagnose.cfg;
+        d.shaft_rate = 1.0;
+        d.f_min = d.f_max = 0.0;
+        reb_diag *probe = NULL;
+        int rc = reb_diag_create(&probe, 64, 1.0, &d);
+        reb_diag_destroy(probe);
+        if (rc) return reb__error_context(rc, "diagnose.cfg: ");
+        if (!(isfinite(k->diagnose.cfg.f_min) && k->diagnose.cfg.f_min >= 0.0) ||
+            !(isfinite(k->diagnose.cfg.f_max) && k->diagnose.cfg.f_max >= 0.0))
+            return reb__error(REB_EINVAL, "diagnose.cfg.f_min, f_max: must be finite and >= 0 (f_max 0 = 0.8 x lp_hz)");
+    }
     return REB_OK;
 }
 
@@ -209,6 +261,9 @@ static int reb__check_config(const reb_pipeline_config *c)
     if (c->retain != 0 && c->retain != 1) return reb__error(REB_EINVAL, "retain: %d must be 0 or 1", c->retain);
     if (c->arrays & ~(unsigned)(REB_PIPELINE_ENVELOPE | REB_PIPELINE_ORDER_SIGNAL | REB_PIPELINE_MARKER_WAVE))
         return reb__error(REB_EINVAL, "arrays: unknown flags 0x%x", c->arrays);
+    if (c->order.track != 0 && c->order.track != 1)
+        return reb__error(REB_EINVAL, "order.track: %d must be 0 or 1", c->order.track);
+    if ((rc = reb__check_stages(c))) return rc;
     return REB_OK;
 }
 
@@ -348,6 +403,7 @@ static void reb__reset(reb_pipeline *p)
     p->n_kept = 0;
     memset(&p->rep, 0, sizeof p->rep);
     memset(p->sets, 0, sizeof p->sets);
+    memset(p->set_diag, 0, sizeof p->set_diag);
     p->rep.fault_order = p->rep.mean_shaft_hz = p->rep.fault_hz = p->rep.rpm = NAN;
     p->rep.mean_shaft_source = "";
     p->rep.mask_period_source = "";
@@ -637,6 +693,147 @@ static int reb__step_markers(reb_pipeline *p, const reb_pipeline_input *in)
     return REB_OK;
 }
 
+/* ---- fault-class evidence (docs/diagnose.md) ---- */
+
+/* The class of a fault kind (ball2, 2 x BSF, is the rolling-element class). */
+static int reb__class_of(reb_fault_kind k)
+{
+    switch (k) {
+    case REB_FAULT_OUTER: return REB_DIAG_OUTER;
+    case REB_FAULT_INNER: return REB_DIAG_INNER;
+    case REB_FAULT_CAGE: return REB_DIAG_CAGE;
+    default: return REB_DIAG_BALL;
+    }
+}
+
+/* Diagnosis of amp[nb] (bin df, axis units in which the shaft rate is shaft_rate; fault_axis: the
+ * fault frequency in those units, NaN = none): the classes of the bearing and the fault's comb. A
+ * spectrum too short for the usable range is noted and left undiagnosed. */
+static int reb__diagnose(reb_pipeline *p, const double *amp, size_t nb, double df, double shaft_rate,
+                         double fault_axis, double f_max, reb_pipeline_diagnosis *D)
+{
+    memset(D, 0, sizeof *D);
+    if (!p->cfg.diagnose.enable) return REB_OK;
+    if (!(isfinite(shaft_rate) && shaft_rate > 0.0)) {
+        reb__note(p, "diagnosis skipped: no shaft speed (markers, a tacho, a speed array or an rpm)");
+        return REB_OK;
+    }
+    reb_diag_config c = p->cfg.diagnose.cfg;
+    c.shaft_rate = shaft_rate;
+    if (c.f_max == 0.0) c.f_max = f_max;
+    reb_diag *d = NULL;
+    int rc = reb_diag_create(&d, nb, df, &c);
+    if (rc == REB_EINVAL && strstr(reb_last_error(), "usable range")) {
+        reb__note(p, "diagnosis skipped: the spectrum holds too few bins below the usable limit");
+        reb_clear_error();
+        return REB_OK;
+    }
+    if (rc) return rc;
+    const reb_pipeline_config *k = &p->cfg;
+    if (k->diagnose.has_bearing || k->fault.has_bearing) {
+        reb_bearing_orders o;
+        const reb_bearing_geometry *g = k->diagnose.has_bearing ? &k->diagnose.bearing : &k->fault.bearing;
+        if (!(rc = reb_bearing_orders_compute(g, &o)) && !(rc = reb_diag_execute(d, amp, &o, &D->classes)))
+            D->has_classes = 1;
+    }
+    if (!rc && isfinite(fault_axis) && fault_axis > 0.0) {
+        /* the class comb of the fault's kind, when the classes are those of the fault's bearing */
+        const int same = k->fault.has_bearing && (!k->diagnose.has_bearing ||
+                                                  memcmp(&k->diagnose.bearing, &k->fault.bearing, sizeof k->fault.bearing) == 0);
+        if (D->has_classes && same) {
+            D->fault_comb = D->classes.comb[reb__class_of(k->fault.kind)];
+        } else {
+            D->fault_comb = (reb_diag_comb){fault_axis, c.harmonics, 0.0, 0, 0};
+        }
+        if (!(rc = reb_diag_comb_score(d, amp, &D->fault_comb, &D->fault))) {
+            D->has_fault_comb = 1;
+            D->fault_threshold = -log10(c.alpha);
+            D->fault_detected = D->fault.score > D->fault_threshold;
+        }
+    }
+    reb_diag_destroy(d);
+    if (!rc) D->done = 1;
+    return rc;
+}
+
+/* ---- pre-whitening and band selection, before the envelope ---- */
+
+/* The pre-whitened record (a float32 copy of n' samples) in *esig, and/or the envelope's band from
+ * the kurtogram of the envelope's record; p->env is the envelope of the run either way. */
+static int reb__step_band(reb_pipeline *p, const reb__samples *sig, reb__samples *esig)
+{
+    reb_pipeline_report *R = &p->rep;
+    const size_t n1 = R->samples_used, nw = R->samples;
+    const double fs = p->cfg.fs_hz;
+    int rc = REB_OK;
+    p->env = p->cfg.envelope;
+    *esig = *sig;
+    if (p->cfg.prewhiten) {
+        /* the whole record (the order tracking reads up to its last marker), in the work buffer,
+         * which reb__run sized for it */
+        if (p->white_cap < nw) {
+            reb__big_free(p->white);
+            p->white_cap = 0;
+            if (!(p->white = reb__big_alloc(nw * sizeof *p->white))) return REB_ENOMEM;
+            p->white_cap = nw;
+        }
+        reb__rfft *t = NULL;
+        if ((rc = reb__rfft_create(&t, nw, p->threads))) return rc;
+        reb__sigsrc S = {*sig};
+        for (size_t j = 0; j < nw; j += REB__FBLK)
+            (void)reb__signal_fill(&S, j, nw - j < REB__FBLK ? nw - j : REB__FBLK, p->buf + j, 0);
+        rc = reb__prewhiten_buf(t, p->buf, p->threads);
+        reb__rfft_destroy(t);
+        if (rc) return rc;
+        for (size_t i = 0; i < nw; i++) p->white[i] = (float)p->buf[i];
+        esig->x = NULL;
+        esig->xf = p->white;
+        R->prewhitened = 1;
+        reb__advance(p, (double)nw, "pre-whitening");
+    }
+    if (p->cfg.band.select != REB_PIPELINE_BAND_KURTOGRAM) return REB_OK;
+    const size_t cap = p->cfg.band.max_samples ? p->cfg.band.max_samples : (size_t)1 << 21;
+    const size_t m = n1 < cap ? n1 : cap;
+    const unsigned most = reb_kurtogram_max_levels(m);
+    if (most == 0) return reb__error(REB_EINVAL, "band.select: %zu samples are too few for a kurtogram (at least 256)", m);
+    reb_kurtogram_config kc = reb_kurtogram_config_default(m, fs);
+    kc.levels = p->cfg.band.levels ? p->cfg.band.levels : (most < 7 ? most : 7);
+    kc.criterion = p->cfg.band.criterion;
+    const double lp = p->cfg.envelope.lp_hz;
+    kc.min_bw_hz = isnan(p->cfg.band.min_bw_hz) ? 2.0 * lp : p->cfg.band.min_bw_hz;
+    kc.f_lo_hz = isnan(p->cfg.band.f_lo_hz) ? lp : p->cfg.band.f_lo_hz;
+    kc.f_hi_hz = isnan(p->cfg.band.f_hi_hz) ? fs / 2.56 : p->cfg.band.f_hi_hz;
+    kc.es_max_hz = lp;
+    reb_kurtogram *k = NULL;
+    if ((rc = reb_kurtogram_create(&k, &kc))) return reb__error_context(rc, "band: ");
+    reb__sigsrc S = {*esig};
+    for (size_t j = 0; j < m; j += REB__FBLK) (void)reb__signal_fill(&S, j, m - j < REB__FBLK ? m - j : REB__FBLK, p->buf + j, 0);
+    reb_kurtogram_band b;
+    rc = reb_kurtogram_execute(k, p->buf, &b);
+    if (rc == REB_OK) {
+        reb_results_table t;
+        reb_results_column cols[REB_KURTOGRAM_TABLE_COLUMNS];
+        reb_kurtogram_table(k, &t, cols);
+        rc = reb__table(p, &t);
+    }
+    reb_kurtogram_destroy(k);
+    if (rc) return rc == REB_ENODATA ? reb__error_context(rc, "band: ") : rc;
+    R->band.kurtogram = 1;
+    R->band.criterion = kc.criterion;
+    R->band.levels = kc.levels;
+    R->band.samples = m;
+    R->band.min_bw_hz = kc.min_bw_hz;
+    R->band.f_lo_hz = kc.f_lo_hz;
+    R->band.f_hi_hz = kc.f_hi_hz;
+    R->band.chosen = b;
+    /* an edge at DC or Nyquist is no filter */
+    p->env.hp_hz = b.lo_hz > 0.0 ? b.lo_hz : 0.0;
+    p->env.bp_hi_hz = b.hi_hz < 0.5 * fs * (1.0 - 1e-9) ? b.hi_hz : 0.0;
+    if (p->env.lp_hz > 0.0 && p->env.lp_hz >= 0.5 * fs) p->env.lp_hz = 0.0;
+    reb__advance(p, (double)m, "band selection");
+    return REB_OK;
+}
+
 /* ---- step 2-3: the time record ---- */
 
 /* Fault lines of an envelope spectrum amp[nb] (bin df Hz), each with its sharpness. */
@@ -702,7 +899,8 @@ static int reb__emit_order_signal(void *ctx, const double *x, size_t n)
                        "marker)", n, "angle_rev", "rev", NULL, h->step, "value", h->p->unit, x);
 }
 
-static int reb__step_time(reb_pipeline *p, const reb_pipeline_input *in, reb__envchain *ch, const reb__samples *sig)
+static int reb__step_time(reb_pipeline *p, const reb_pipeline_input *in, reb__envchain *ch, const reb__samples *sig,
+                          const reb__samples *esig)
 {
     reb_pipeline_report *R = &p->rep;
     const size_t n1 = R->samples_used, nb = n1 / 2 + 1;
@@ -786,10 +984,12 @@ static int reb__step_time(reb_pipeline *p, const reb_pipeline_input *in, reb__en
         reb__transform(p, "welch segment", seg, NULL);
     }
 
-    /* Sec. 3.1.2: envelope, envelope spectrum, fault lines */
+    /* Sec. 3.1.2: envelope, envelope spectrum, fault lines (of the pre-whitened record with
+     * prewhiten = 1) */
     reb__hookctx hk = {p, NULL, 1.0 / fs};
     reb__env_hooks hooks = {NULL, reb__emit_envelope, &hk};
-    reb__source src = {reb__signal_fill, &S};
+    reb__sigsrc ES = {*esig};
+    reb__source src = {reb__signal_fill, &ES};
     if ((rc = reb__envchain_run(ch, &src, p->buf, p->amp, p->threads, &hooks))) return rc;
     if ((rc = reb__table1(p, NULL, "envelope_spectrum", "one-sided amplitude spectrum of the envelope", nb, "f_hz", "Hz",
                           NULL, df, "amplitude", p->unit, p->amp)))
@@ -805,6 +1005,9 @@ static int reb__step_time(reb_pipeline *p, const reb_pipeline_input *in, reb__en
         reb_clear_error();
     }
     if (isfinite(R->fault_hz) && R->fault_hz > 0.0 && (rc = reb__lines(p, p->amp, nb, df))) return rc;
+    const double lp = p->env.lp_hz > 0.0 ? p->env.lp_hz : 0.5 * fs;
+    if ((rc = reb__diagnose(p, p->amp, nb, df, R->mean_shaft_hz, R->fault_hz, 0.8 * lp, &R->diagnosis)))
+        return reb__error_context(rc, "diagnosis of the envelope spectrum: ");
     reb__advance(p, 4.0 * (double)n1, "envelope");
     return REB_OK;
 }
@@ -813,6 +1016,7 @@ static int reb__step_time(reb_pipeline *p, const reb_pipeline_input *in, reb__en
 
 static int reb__step_set(reb_pipeline *p, reb_pipeline_set *S, const reb__samples *sig, size_t n)
 {
+    /* sig: the record the order tracking resamples (the pre-whitened one with prewhiten = 1) */
     const reb_pipeline_report *R = &p->rep;
     const int s = (int)S->kind;
     const double *t = p->mk[s];
@@ -826,7 +1030,7 @@ static int reb__step_set(reb_pipeline *p, reb_pipeline_set *S, const reb__sample
     oc.resample.map = p->cfg.order.map;
     oc.resample.antialias_hz = p->cfg.order.antialias_hz;
     oc.resample.antialias_order = p->cfg.order.antialias_order;
-    oc.env = p->cfg.envelope;
+    oc.env = p->env;
     oc.env.window = p->cfg.spectrum.window;
     reb_resampler *rs = NULL;
     reb__envchain *ch = NULL;
@@ -882,6 +1086,10 @@ static int reb__step_set(reb_pipeline *p, reb_pipeline_set *S, const reb__sample
         }
         S->fault_orders = p->set_lines[s];
     }
+    const double lp = p->env.lp_hz > 0.0 ? p->env.lp_hz : 0.5 * p->cfg.fs_hz;
+    if ((rc = reb__diagnose(p, p->amp, nb, df, 1.0, R->fault_order, 0.8 * lp / R->mean_shaft_hz, &p->set_diag[s])))
+        return reb__error_context(rc, "diagnosis of the %s order spectrum: ", S->label);
+    S->diagnosis = &p->set_diag[s];
     reb__advance(p, 4.0 * (double)S->angle_samples, stage);
     return REB_OK;
 }
@@ -984,24 +1192,37 @@ static int reb__run(reb_pipeline *p, const reb_pipeline_input *in)
         S->revolutions = (double)S->cycles_used / S->marker_order;
         if (S->angle_samples > L) L = S->angle_samples;
     }
+    if (p->cfg.prewhiten && in->n > L) L = in->n; /* the whole record is whitened in the work buffer */
     if ((rc = reb__work(p, L))) return rc;
     p->work_total = p->work_done = 0.0;
     p->work_total = 5.0 * (double)R->samples_used;
-    for (size_t k = 0; k < R->n_sets; k++) p->work_total += 4.0 * (double)p->sets[k].angle_samples;
+    if (p->cfg.prewhiten) p->work_total += (double)in->n;
+    if (p->cfg.band.select == REB_PIPELINE_BAND_KURTOGRAM) {
+        const size_t cap = p->cfg.band.max_samples ? p->cfg.band.max_samples : (size_t)1 << 21;
+        p->work_total += (double)(R->samples_used < cap ? R->samples_used : cap);
+    }
+    for (size_t k = 0; k < R->n_sets && p->cfg.order.track; k++) p->work_total += 4.0 * (double)p->sets[k].angle_samples;
     reb__advance(p, 0.0, "marker sets");
 
-    reb_envelope_config ec = p->cfg.envelope;
+    reb__samples esig;
+    if ((rc = reb__step_band(p, &sig, &esig))) return rc;
+    const reb_envelope_config *E2 = &p->env;
+    R->envelope.hp_hz = E2->hp_hz;
+    R->envelope.bp_hi_hz = E2->bp_hi_hz;
+    R->envelope.lp_hz = E2->lp_hz;
+    reb_envelope_config ec = p->env;
     ec.n = R->samples_used;
     ec.fs_hz = fs;
     ec.window = p->cfg.spectrum.window;
     reb__envchain *ch = NULL;
     if ((rc = reb__envchain_create(&ch, &ec, p->threads))) return rc;
     reb__transform(p, "record", R->samples_used, reb__envchain_rfft(ch));
-    rc = reb__step_time(p, in, ch, &sig);
+    rc = reb__step_time(p, in, ch, &sig, &esig);
     reb__envchain_destroy(ch);
     if (rc) return rc;
-    for (size_t k = 0; k < R->n_sets && isfinite(R->mean_shaft_hz); k++)
-        if ((rc = reb__step_set(p, &p->sets[k], &sig, in->n))) return rc;
+    if (!p->cfg.order.track && R->n_sets) reb__note(p, "order tracking skipped: order.track = 0");
+    for (size_t k = 0; k < R->n_sets && isfinite(R->mean_shaft_hz) && p->cfg.order.track; k++)
+        if ((rc = reb__step_set(p, &p->sets[k], &esig, in->n))) return rc;
     return REB_OK;
 }
 
@@ -1028,6 +1249,7 @@ void reb_pipeline_destroy(reb_pipeline *p)
     free(p->kept);
     reb__rfft_buf_free(p->buf);
     reb__big_free(p->amp);
+    reb__big_free(p->white);
     free(p);
 }
 
@@ -1083,6 +1305,70 @@ static json_t *reb__jlines(const reb_pipeline_line *L, size_t n, int hz)
     return a;
 }
 
+static json_t *reb__jcomb(const reb_diag_comb *c, const reb_diag_comb_result *r, int hz)
+{
+    json_t *o = json_object();
+    reb__jset(o, hz ? "f1_hz" : "f1_order", reb__jnum(c->f1));
+    reb__jset(o, "harmonics", json_integer(c->harmonics));
+    if (c->sidebands) {
+        reb__jset(o, hz ? "sideband_spacing_hz" : "sideband_spacing_order", reb__jnum(c->f_mod));
+        reb__jset(o, "sidebands", json_integer(c->sidebands));
+    }
+    reb__jset(o, "score", reb__jnum(r->score));
+    reb__jset(o, "slip", reb__jnum(r->slip));
+    reb__jset(o, "statistic", reb__jnum(r->statistic));
+    reb__jset(o, "members", json_integer((json_int_t)r->n_members));
+    reb__jset(o, "slip_cells", json_integer((json_int_t)r->n_slips));
+    json_t *a = json_array();
+    for (size_t i = 0; i < r->n_lines; i++) {
+        const reb_diag_line *l = &r->lines[i];
+        json_t *e = json_object();
+        reb__jset(e, "harmonic", json_integer(l->harmonic));
+        reb__jset(e, "sideband", json_integer(l->sideband));
+        reb__jset(e, hz ? "position_hz" : "position_order", reb__jnum(l->position));
+        reb__jset(e, hz ? "found_hz" : "found_order", reb__jnum(l->f_found));
+        reb__jset(e, "amplitude", reb__jnum(l->amplitude));
+        reb__jset(e, "floor", reb__jnum(l->floor));
+        reb__jset(e, "ratio", reb__jnum(l->ratio));
+        reb__jset(e, "log10_p", reb__jnum(l->log10_p));
+        json_array_append_new(a, e);
+    }
+    reb__jset(o, "lines", a);
+    return o;
+}
+
+/* The diagnosis of one spectrum (diagnose.h). */
+static json_t *reb__jdiag(const reb_pipeline *p, const reb_pipeline_diagnosis *D, int hz)
+{
+    json_t *o = json_object();
+    reb__jset(o, "alpha", reb__jnum(p->cfg.diagnose.cfg.alpha));
+    if (D->has_classes) {
+        const reb_diag_report *C = &D->classes;
+        reb__jset(o, "verdict", json_string(reb_diag_class_name(C->verdict)));
+        reb__jset(o, "verdict_label", json_string(reb_diag_class_label(C->verdict)));
+        reb__jset(o, "threshold", reb__jnum(C->threshold));
+        json_t *cl = json_object();
+        for (int k = 0; k < REB_DIAG_NCLASSES; k++) {
+            json_t *c = reb__jcomb(&C->comb[k], &C->cls[k], hz);
+            reb__jset(c, "tested", json_boolean(C->tested[k]));
+            reb__jset(cl, reb_diag_class_name(k), c);
+        }
+        reb__jset(o, "classes", cl);
+    }
+    if (D->has_fault_comb) {
+        json_t *f = reb__jcomb(&D->fault_comb, &D->fault, hz);
+        reb__jset(f, "threshold", reb__jnum(D->fault_threshold));
+        reb__jset(f, "detected", json_boolean(D->fault_detected));
+        reb__jset(o, "fault_comb", f);
+    }
+    reb__jset(o, "score_definition",
+              json_string("score = -log10 P, P = min(1, N_cells Q_M(T)): T the comb's line evidence (-ln p per member: "
+                          "the largest bin of its slip cell against its median floor, Rayleigh noise model) without "
+                          "its strongest line, Q_M its exact null, N_cells the slip cells searched (docs/diagnose.md); "
+                          "verdict: the largest class score above -log10(alpha / classes tested)"));
+    return o;
+}
+
 static json_t *reb__summary(const reb_pipeline *p, json_t *js)
 {
     const reb_pipeline_report *R = &p->rep;
@@ -1121,7 +1407,34 @@ static json_t *reb__summary(const reb_pipeline *p, json_t *js)
         reb__jset(e, "strongest_amplitude", reb__jnum(R->envelope.strongest_amplitude));
     }
     if (isfinite(R->fault_hz)) reb__jset(e, "fault_lines", reb__jlines(R->envelope.lines, R->envelope.n_lines, 1));
+    if (R->diagnosis.done) reb__jset(e, "diagnosis", reb__jdiag(p, &R->diagnosis, 1));
     reb__jset(js, "envelope", e);
+    json_t *bd = json_object();
+    reb__jset(bd, "selection", json_string(R->band.kurtogram ? "kurtogram" : "fixed"));
+    reb__jset(bd, "lo_hz", reb__jnum(R->envelope.hp_hz));
+    reb__jset(bd, "hi_hz", reb__jnum(R->envelope.bp_hi_hz > 0.0 ? R->envelope.bp_hi_hz : 0.5 * R->fs_hz));
+    if (R->band.kurtogram) {
+        const reb_kurtogram_band *kb = &R->band.chosen;
+        reb__jset(bd, "criterion", json_string(R->band.criterion == REB_KURTOGRAM_KURTOSIS ? "kurtosis" : "envelope_spectrum"));
+        reb__jset(bd, "levels", json_integer(R->band.levels));
+        reb__jset(bd, "samples", json_integer((json_int_t)R->band.samples));
+        reb__jset(bd, "min_bw_hz", reb__jnum(R->band.min_bw_hz));
+        reb__jset(bd, "lo_limit_hz", reb__jnum(R->band.f_lo_hz));
+        reb__jset(bd, "hi_limit_hz", reb__jnum(R->band.f_hi_hz > 0.0 ? R->band.f_hi_hz : 0.5 * R->fs_hz));
+        reb__jset(bd, "fc_hz", reb__jnum(kb->fc_hz));
+        reb__jset(bd, "bw_hz", reb__jnum(kb->bw_hz));
+        reb__jset(bd, "level", reb__jnum(kb->level));
+        reb__jset(bd, "value", reb__jnum(kb->kurtosis));
+        reb__jset(bd, "definition",
+                  json_string(R->band.criterion == REB_KURTOGRAM_KURTOSIS
+                                  ? "fast kurtogram (Antoni 2007): kurtosis of the complex envelope of each band of the "
+                                    "1/3-binary tree; the largest within the limits"
+                                  : "fast kurtogram tree (Antoni 2007) with the envelope-spectrum criterion (the kurtosis "
+                                    "of the squared envelope's spectrum up to lp_hz, block-normalised; 0 for noise): "
+                                    "the largest within the limits"));
+    }
+    reb__jset(js, "band", bd);
+    reb__jset(js, "prewhitened", json_boolean(R->prewhitened));
     if (R->has_mask) {
         json_t *m = json_object();
         reb__jset(m, "period_s", reb__jnum(R->mask_period_s));
@@ -1162,6 +1475,7 @@ static json_t *reb__summary(const reb_pipeline *p, json_t *js)
             reb__jset(o, "revolutions", reb__jnum(S->revolutions));
             reb__jset(o, "order_bin", reb__jnum(S->order_bin));
             if (!isnan(R->fault_order)) reb__jset(o, "fault_orders", reb__jlines(S->fault_orders, S->n_fault_orders, 0));
+            if (S->diagnosis && S->diagnosis->done) reb__jset(o, "diagnosis", reb__jdiag(p, S->diagnosis, 0));
         }
         reb__jset(sets, S->label, o);
     }
