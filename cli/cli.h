@@ -21,6 +21,7 @@ int cmd_pulse(int argc, char **argv);
 int cmd_dataset(int argc, char **argv);
 int cmd_paper(int argc, char **argv);
 int cmd_kurtogram(int argc, char **argv);
+int cmd_evaluate(int argc, char **argv);
 
 /* Print "rebsim <cmd>: error: <message>" on one line to stderr. */
 void cli_error(const char *cmd, const char *fmt, ...)
@@ -42,6 +43,10 @@ int cli_check_mono(const char *cmd, const char *path, const reb_read_options *o)
 int cli_parse_double(const char *cmd, const char *opt, const char *s, double *out);
 int cli_parse_size(const char *cmd, const char *opt, const char *s, size_t *out);
 int cli_parse_u64(const char *cmd, const char *opt, const char *s, uint64_t *out);
+/* --threads of the runners (dataset, evaluate): 1..4096 worker threads. */
+int cli_parse_threads(const char *cmd, const char *s, size_t *out);
+/* The default worker count: the cores online (at least 1). */
+size_t cli_cores(void);
 /* Comma-separated list of doubles; *out malloc'ed. */
 int cli_parse_list(const char *cmd, const char *opt, const char *s, double **out, size_t *n);
 

@@ -84,6 +84,22 @@ int cli_parse_size(const char *cmd, const char *opt, const char *s, size_t *out)
     return 0;
 }
 
+int cli_parse_threads(const char *cmd, const char *s, size_t *out)
+{
+    if (cli_parse_size(cmd, "threads", s, out) != 0) return -1;
+    if (*out < 1 || *out > 4096) {
+        cli_error(cmd, "--threads: must be 1..4096");
+        return -1;
+    }
+    return 0;
+}
+
+size_t cli_cores(void)
+{
+    long n = sysconf(_SC_NPROCESSORS_ONLN);
+    return n < 1 ? 1 : (size_t)n;
+}
+
 int cli_parse_list(const char *cmd, const char *opt, const char *s, double **out, size_t *n)
 {
     size_t cap = 1;

@@ -213,20 +213,15 @@ int cmd_dataset(int argc, char **argv)
     cli_parser ps;
     cli_parser_init(&ps, argc, argv);
     const char *out = NULL, *verify = NULL;
-    size_t threads = (size_t)sysconf(_SC_NPROCESSORS_ONLN), shard_k = 0, shard_n = 1, only = 0;
+    size_t threads = cli_cores(), shard_k = 0, shard_n = 1, only = 0;
     int resume = 0, quiet = 0, have_only = 0, check = 0, wav = 0, have_shard = 0;
-    if (threads < 1) threads = 1;
     int id;
     while ((id = cli_next_opt(&ps, CMD, opts)) > 0) {
         switch (id) {
         case O_HELP: help(); return REB_EXIT_OK;
         case O_OUTPUT: out = ps.value; break;
         case O_THREADS:
-            if (cli_parse_size(CMD, "threads", ps.value, &threads) != 0) return REB_EXIT_USAGE;
-            if (threads < 1 || threads > 4096) {
-                cli_error(CMD, "--threads: must be 1..4096");
-                return REB_EXIT_USAGE;
-            }
+            if (cli_parse_threads(CMD, ps.value, &threads) != 0) return REB_EXIT_USAGE;
             break;
         case O_SHARD:
             if (parse_shard(ps.value, &shard_k, &shard_n) != 0) {

@@ -87,7 +87,7 @@ typedef struct {
     unsigned tol_bins;     /* w: slip cells of 2 w + 1 bins of the top member, zeroth-harmonic windows
                               +- w bins; 0..REB_DIAG_MAX_WINDOW; default 1 */
     double shaft_tol_rel;  /* shaft-harmonic mask half-width, relative to k fr; >= 0; default 0.002 */
-    unsigned shaft_mask_bins; /* ... and at least this many bins; default 2 */
+    unsigned shaft_mask_bins; /* ... and at least this many bins; default 1 */
     double floor_rel;      /* floor half-width relative to f1; > 0; default 0.25 */
     unsigned floor_bins;   /* ... and at least floor_bins / 2 bins each side; >= 16; default 100 */
     double f_min, f_max;   /* usable axis range; f_min default 0 (= 2 bins), f_max 0 (= last bin) */

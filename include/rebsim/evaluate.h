@@ -65,6 +65,8 @@ const char *reb_eval_spec_pipeline_name(const reb_eval_spec *s, size_t k); /* NU
 double reb_eval_spec_threshold(const reb_eval_spec *s);
 /* Canonical JSON text of the spec (sorted keys, compact); owned by s. */
 const char *reb_eval_spec_canonical(const reb_eval_spec *s);
+/* 1 when a base pulse of the spec is the built-in SYNTHETIC one, else 0. */
+int reb_eval_spec_synthetic(const reb_eval_spec *s);
 /* The dataset spec that generates the examples (owned by s). */
 const reb_dataset_spec *reb_eval_spec_dataset(const reb_eval_spec *s);
 

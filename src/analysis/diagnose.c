@@ -58,7 +58,7 @@ reb_diag_config reb_diag_config_default(double shaft_rate)
     c.tol_rel = 0.02;
     c.tol_bins = 1;
     c.shaft_tol_rel = 0.002;
-    c.shaft_mask_bins = 2;
+    c.shaft_mask_bins = 1;
     c.floor_rel = 0.25;
     c.floor_bins = 100;
     c.harmonics = 5;

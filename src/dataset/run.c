@@ -115,17 +115,7 @@ int reb_dataset_run(const reb_dataset_spec *spec, const reb_dataset_run_config *
         rc = reb__error(REB_EINVAL, "'%s' already holds %zu chunk file(s) of this shard: use --resume",
                         cfg->out_dir, finished);
     size_t n_todo = 0, before = 0;
-    char path[4096], name[64];
-    for (size_t c = c0; !rc && c < c1; c++) {
-        size_t a = c * M, b = a + M < n ? a + M : n;
-        reb__ds_chunk_name(name, sizeof name, c);
-        snprintf(path, sizeof path, "%s/%s", cfg->out_dir, name);
-        if (access(path, F_OK) == 0) { /* a chunk file exists only once complete (renamed) */
-            before += b - a;
-            continue;
-        }
-        todo[n_todo++] = c;
-    }
+    if (!rc) rc = reb__chunk_dir_todo(cfg->out_dir, "data", ".h5", c0, c1, n, M, todo, &n_todo, &before);
     if (n_done_before) *n_done_before = before;
     if (!rc) {
         reb__runner r;

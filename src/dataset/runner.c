@@ -84,6 +84,24 @@ int reb__chunk_dir_scan(const char *dir, const char *prefix, const char *ext, si
     return REB_OK;
 }
 
+int reb__chunk_dir_todo(const char *dir, const char *prefix, const char *ext, size_t c0, size_t c1,
+                        size_t n_items, size_t chunk, size_t *todo, size_t *n_todo, size_t *n_done)
+{
+    char path[4200];
+    *n_todo = 0;
+    *n_done = 0;
+    for (size_t c = c0; c < c1; c++) {
+        const size_t a = c * chunk, b = a + chunk < n_items ? a + chunk : n_items;
+        snprintf(path, sizeof path, "%s/%s-%06zu%s", dir, prefix, c, ext);
+        if (access(path, F_OK) == 0) { /* a chunk file exists only once complete (renamed) */
+            *n_done += b - a;
+            continue;
+        }
+        todo[(*n_todo)++] = c;
+    }
+    return REB_OK;
+}
+
 typedef struct {
     const reb__runner *r;
     size_t window;            /* slots; workers stay < written + window */

@@ -47,6 +47,12 @@ int reb__runner_run(const reb__runner *r);
 int reb__chunk_dir_scan(const char *dir, const char *prefix, const char *ext, size_t c0, size_t c1,
                         int remove_tmp, size_t *n_finished);
 
+/* The chunks of [c0, c1) whose files "<prefix>-NNNNNN<ext>" are not in dir yet, in order, into
+ * todo (room for c1 - c0); *n_done = the items of those that are. n_items, chunk: as the runner's.
+ * Returns REB_OK. */
+int reb__chunk_dir_todo(const char *dir, const char *prefix, const char *ext, size_t c0, size_t c1,
+                        size_t n_items, size_t chunk, size_t *todo, size_t *n_todo, size_t *n_done);
+
 /* dir (created if missing, one level) holds a file `name` with exactly `text` (+ a newline), or no
  * such file yet (then it is written atomically). REB_EINVAL when it holds another text (what names
  * it in the message: "spec.json"), REB_EIO, REB_ENOMEM. */

@@ -4,6 +4,7 @@
 #define REB_EVALUATE_INTERNAL_H
 
 #include <stddef.h>
+#include <stdint.h>
 
 #include "rebsim/dataset.h"
 #include "rebsim/evaluate.h"
@@ -12,6 +13,7 @@
 typedef struct {
     char name[32];       /* a results name: letter, then letters, digits, '_' */
     int band_auto;       /* 1: the kurtogram's band; 0: the fixed band below */
+    int criterion;       /* the kurtogram's criterion (reb_kurtogram_criterion) */
     double hp_hz, bp_hi_hz, lp_hz; /* the envelope's band and low-pass (fixed band; lp also with auto) */
     int prewhiten;       /* 1: cepstral pre-whitening first */
     int order_tracking;  /* 1: envelope order spectrum with markers from the true shaft speed */
@@ -35,6 +37,16 @@ struct reb_eval_spec {
 typedef struct {
     double score, slip, band_lo_hz, band_hi_hz, kurtosis;
 } reb__eval_stat;
+
+/* A worker's analysis state (one per thread): the example generator, one analysis pipeline per
+ * detection pipeline of the spec (remade when an example's rate or length differs), scratch. */
+typedef struct reb__eval_worker reb__eval_worker;
+int reb__eval_worker_create(reb__eval_worker **out, const reb_eval_spec *s);
+void reb__eval_worker_destroy(reb__eval_worker *w); /* accepts NULL */
+/* Generate example i and analyse it with every pipeline of s: st[k] for pipeline k, *seed its
+ * dataset seed. Independent of the thread and of the examples analysed before. Returns REB_OK or
+ * the generator's / the analysis's code (message "example i: ..."). */
+int reb__eval_example(reb__eval_worker *w, const reb_eval_spec *s, size_t i, uint64_t *seed, reb__eval_stat *st);
 
 /* Chunk file name "eval-%06zu.csv". */
 void reb__eval_chunk_name(char *buf, size_t len, size_t chunk);

@@ -13,6 +13,7 @@
 #include "evaluate/evaluate_internal.h"
 #include "rebsim/error.h"
 #include "rebsim/io.h"
+#include "rebsim/kurtogram.h"
 
 #define Z95 1.959963984540054
 
@@ -327,7 +328,8 @@ int reb_eval_results_json(const reb_eval_results *r, char **out)
     for (size_t k = 0; k < s->n_grid; k++) json_array_append_new(names, json_string(reb_eval_results_param_name(r, k)));
     for (size_t k = 0; k < r->K; k++) {
         const reb__eval_pipeline *p = &s->pipes[k];
-        json_t *pj = json_pack("{s:s,s:s,s:o,s:o,s:o,s:b,s:b,s:o}", "name", p->name, "band", p->band_auto ? "auto" : "fixed",
+        json_t *pj = json_pack("{s:s,s:s,s:s,s:o,s:o,s:o,s:b,s:b,s:o}", "name", p->name, "band", p->band_auto ? "auto" : "fixed",
+                               "criterion", !p->band_auto ? "" : p->criterion == REB_KURTOGRAM_KURTOSIS ? "kurtosis" : "envelope",
                                "hp_hz", num(p->band_auto ? NAN : p->hp_hz), "bp_hi_hz", num(p->band_auto ? NAN : p->bp_hi_hz),
                                "lp_hz", num(p->lp_hz), "prewhiten", p->prewhiten, "order_tracking", p->order_tracking,
                                "pooled", cell_json(&r->cells[r->P * r->K + k]));

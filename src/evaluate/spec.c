@@ -80,7 +80,7 @@ static int count_in(const json_t *v, const char *path, double lo, double hi, siz
 
 static int parse_pipeline(const json_t *j, size_t k, reb__eval_pipeline *p)
 {
-    static const char *const keys[] = {"name", "band", "hp_hz", "bp_hi_hz", "lp_hz", "prewhiten",
+    static const char *const keys[] = {"name", "band", "criterion", "hp_hz", "bp_hi_hz", "lp_hz", "prewhiten",
                                        "order_tracking", "levels", "comment", NULL};
     char path[64], sub[96];
     snprintf(path, sizeof path, "pipelines[%zu]", k);
@@ -113,6 +113,15 @@ static int parse_pipeline(const json_t *j, size_t k, reb__eval_pipeline *p)
         v = json_object_get(j, fk[i]);
         snprintf(sub, sizeof sub, "%s.%s", path, fk[i]);
         if (v && (rc = number_in(v, sub, 0.0, 1e7, fd[i]))) return rc;
+    }
+    p->criterion = REB_KURTOGRAM_ENVELOPE_SPECTRUM;
+    v = json_object_get(j, "criterion");
+    snprintf(sub, sizeof sub, "%s.criterion", path);
+    if (v) {
+        const char *cr = json_is_string(v) ? json_string_value(v) : "";
+        if (strcmp(cr, "kurtosis") == 0) p->criterion = REB_KURTOGRAM_KURTOSIS;
+        else if (strcmp(cr, "envelope") != 0) return fail(sub, "must be \"envelope\" (the envelope spectrum's kurtosis) or \"kurtosis\" (Antoni's)");
+        if (!p->band_auto) return fail(sub, "only with \"band\": \"auto\"");
     }
     if (p->band_auto && (json_object_get(j, "hp_hz") || json_object_get(j, "bp_hi_hz")))
         return fail(path, "hp_hz and bp_hi_hz are for a fixed band (the kurtogram chooses the band)");
@@ -390,3 +399,10 @@ const char *reb_eval_spec_pipeline_name(const reb_eval_spec *s, size_t k)
 double reb_eval_spec_threshold(const reb_eval_spec *s) { return s->threshold; }
 const char *reb_eval_spec_canonical(const reb_eval_spec *s) { return s->canonical; }
 const reb_dataset_spec *reb_eval_spec_dataset(const reb_eval_spec *s) { return s->ds; }
+
+int reb_eval_spec_synthetic(const reb_eval_spec *s)
+{
+    for (size_t k = 0; k < s->ds->n_pulses; k++)
+        if (s->ds->pulses[k].builtin) return 1;
+    return 0;
+}
