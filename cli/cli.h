@@ -7,6 +7,7 @@
 #include <stdint.h>
 
 #include "rebsim/io.h"
+#include "rebsim/kurtogram.h"
 #include "rebsim/results.h"
 
 #define REB_CLI_PI 3.14159265358979323846
@@ -49,6 +50,13 @@ int cli_parse_threads(const char *cmd, const char *s, size_t *out);
 size_t cli_cores(void);
 /* Comma-separated list of doubles; *out malloc'ed. */
 int cli_parse_list(const char *cmd, const char *opt, const char *s, double **out, size_t *n);
+
+/* --criterion of the kurtogram's band selection: "kurtosis" (Antoni's) or "envelope" (the
+ * envelope spectrum's kurtosis). 0, or -1 (printed). */
+int cli_parse_criterion(const char *cmd, const char *s, reb_kurtogram_criterion *out);
+/* --limits LO,HI of the band selection: two numbers, 0 <= LO, HI = 0 (the Nyquist frequency) or
+ * HI > LO. 0, or -1 (printed). */
+int cli_parse_limits(const char *cmd, const char *s, double *lo, double *hi);
 
 /* Progress of a long run on stderr: a bar with rate and ETA on a terminal, a plain line every 2 s
  * otherwise ("rebsim CMD: PREFIX done/total WHAT (..%), rate, ETA"), nothing when quiet.

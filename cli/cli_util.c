@@ -84,6 +84,35 @@ int cli_parse_size(const char *cmd, const char *opt, const char *s, size_t *out)
     return 0;
 }
 
+int cli_parse_criterion(const char *cmd, const char *s, reb_kurtogram_criterion *out)
+{
+    if (strcmp(s, "kurtosis") == 0) *out = REB_KURTOGRAM_KURTOSIS;
+    else if (strcmp(s, "envelope") == 0) *out = REB_KURTOGRAM_ENVELOPE_SPECTRUM;
+    else {
+        cli_error(cmd, "--criterion: '%s' is neither kurtosis (Antoni's) nor envelope (the envelope spectrum's)", s);
+        return -1;
+    }
+    return 0;
+}
+
+int cli_parse_limits(const char *cmd, const char *s, double *lo, double *hi)
+{
+    double *v = NULL;
+    size_t n = 0;
+    if (cli_parse_list(cmd, "limits", s, &v, &n) != 0) return -1;
+    int ok = n == 2 && v[0] >= 0.0 && (v[1] == 0.0 || v[1] > v[0]);
+    if (ok) {
+        *lo = v[0];
+        *hi = v[1];
+    }
+    free(v);
+    if (!ok) {
+        cli_error(cmd, "--limits: '%s' must be LO,HI in Hz with 0 <= LO < HI (HI 0: the Nyquist frequency)", s);
+        return -1;
+    }
+    return 0;
+}
+
 int cli_parse_threads(const char *cmd, const char *s, size_t *out)
 {
     if (cli_parse_size(cmd, "threads", s, out) != 0) return -1;

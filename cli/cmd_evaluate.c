@@ -55,12 +55,6 @@ static void help(void)
 }
 
 /* The grid parameter the curves run along: snr_db when in the grid, else the first; -1 without grid. */
-static int axis_of(const reb_eval_results *r)
-{
-    int k = reb_eval_results_param_index(r, "snr_db");
-    if (k >= 0) return k;
-    return reb_eval_results_n_params(r) ? 0 : -1;
-}
 
 /* Grid points that differ from g only along the axis share g's "combination" (one panel). */
 static int same_combo(const reb_eval_results *r, size_t g, size_t h, int axis)
@@ -212,25 +206,32 @@ static void fig_pd(cli_plot *cp, const reb_eval_spec *s, const reb_eval_results 
              reb_eval_spec_repetitions(s), reb_eval_spec_repetitions(s));
     reb_figure *f = cli_plot_figure(cp, n_heads + 1, 420 * (n_heads + 1) + 120, title);
     if (!f) goto out;
-    snprintf(note, sizeof note, "detected: score > %.3g (alpha %.3g); bars: 95 %% Wilson intervals",
+    snprintf(note, sizeof note, "detected: score > %.3g, alpha %.3g; bars: 95 %% Wilson intervals",
              reb_eval_spec_threshold(s), pow(10.0, -reb_eval_spec_threshold(s)));
     for (size_t h = 0; h <= n_heads; h++) {
         reb_panel *p = reb_figure_panel(f, h);
-        char ptitle[200];
+        char ptitle[400];
         size_t m = combo_points(r, P, h < n_heads ? heads[h] : heads[0], axis, idx);
         if (h < n_heads) {
             char combo[160];
             combo_text(r, heads[h], axis, combo, sizeof combo);
-            snprintf(ptitle, sizeof ptitle, "Pd%s%s", combo[0] ? " at " : "", combo);
+            snprintf(ptitle, sizeof ptitle, "Pd%s%s (%s)", combo[0] ? " at " : "", combo, note);
             cli_plot_labels(cp, p, xlabel, "Pd [1]", ptitle);
-            cli_plot_ck(cp, reb_panel_set_note(p, note), "figure note");
         } else {
             cli_plot_labels(cp, p, xlabel, "Pfa [1]", "Pfa of the healthy examples (all other parameters pooled)");
             cli_plot_ck(cp, reb_panel_add_hline(p, pow(10.0, -reb_eval_spec_threshold(s)), "alpha", REB_COLOR_BLACK),
                         "figure line");
         }
-        cli_plot_ck(cp, reb_panel_set_ylim(p, -0.03, 1.08), "figure limits");
-        cli_plot_ck(cp, reb_panel_set_legend(p, h < n_heads ? REB_LEGEND_BOTTOM_RIGHT : REB_LEGEND_TOP_RIGHT), "legend");
+        double top = 1.08; /* the Pfa panel zoomed on its small values when they allow */
+        if (h == n_heads) {
+            top = 0.3;
+            for (size_t k = 0; k < K; k++) top = fmax(top, 1.1 * reb_eval_results_cell(r, (size_t)-1, k)->pfa_hi);
+            for (size_t g = 0; g < P; g++)
+                for (size_t k = 0; k < K; k++) top = fmax(top, 1.05 * reb_eval_results_cell(r, g, k)->pfa_hi);
+            top = fmin(top, 1.08);
+        }
+        cli_plot_ck(cp, reb_panel_set_ylim(p, -0.03 * top, top), "figure limits");
+        cli_plot_ck(cp, reb_panel_set_legend(p, h < n_heads ? REB_LEGEND_TOP_LEFT : REB_LEGEND_TOP_RIGHT), "legend");
         const double span = m > 1 && axis >= 0 ? reb_eval_results_param(r, idx[m - 1], (size_t)axis) -
                                                      reb_eval_results_param(r, idx[0], (size_t)axis)
                                                : 1.0;
@@ -252,13 +253,8 @@ static void fig_pd(cli_plot *cp, const reb_eval_spec *s, const reb_eval_results 
                             nf += reb_eval_results_cell(r, g2, k)->n_false;
                             nh += reb_eval_results_cell(r, g2, k)->n_healthy;
                         }
-                    const double pf = (double)nf / (double)nh, z2 = 1.959963984540054 * 1.959963984540054;
-                    const double den = 1.0 + z2 / (double)nh, ctr = (pf + z2 / (2.0 * (double)nh)) / den;
-                    const double half = 1.959963984540054 / den *
-                                        sqrt(pf * (1.0 - pf) / (double)nh + z2 / (4.0 * (double)nh * (double)nh));
-                    y[i] = pf;
-                    lo[i] = fmax(0.0, ctr - half);
-                    hi[i] = fmin(1.0, ctr + half);
+                    double sd;
+                    reb_eval_share(nf, nh, &y[i], &sd, &lo[i], &hi[i]);
                 }
             }
             cli_plot_xy(cp, p, x, y, m, reb_eval_spec_pipeline_name(s, k), (int)(k % REB_PLOT_NCOLORS),
@@ -311,13 +307,8 @@ static void fig_roc(cli_plot *cp, const reb_eval_spec *s, const reb_eval_results
 static void report(const reb_eval_spec *s, const reb_eval_results *r, int axis)
 {
     const size_t P = reb_eval_spec_grid_points(s), K = reb_eval_spec_pipelines(s);
-    size_t ref = 0; /* the first fixed-band pipeline is the reference of the "never worse" check */
-    for (size_t k = 0; k < K; k++)
-        if (strstr(reb_eval_spec_pipeline_name(s, k), "fixed") == reb_eval_spec_pipeline_name(s, k)) {
-            ref = k;
-            break;
-        }
     for (size_t k = 0; k < K; k++) {
+        const int ref = reb_eval_spec_reference(s, k);
         const reb_eval_cell *pool = reb_eval_results_cell(r, (size_t)-1, k);
         const double *pfa, *pd;
         double auc;
@@ -326,10 +317,10 @@ static void report(const reb_eval_spec *s, const reb_eval_results *r, int axis)
                pool->n_false, pool->n_healthy, pool->pfa_hi, auc);
         if (axis >= 0) {
             reb_eval_check c;
-            if (reb_eval_results_check(r, k, (size_t)axis, ref, &c) == REB_OK) {
+            if (reb_eval_results_check(r, k, (size_t)axis, ref >= 0 ? (size_t)ref : (size_t)-1, &c) == REB_OK) {
                 printf("  Pd rises with %s: %s", reb_eval_results_param_name(r, (size_t)axis), c.monotone ? "yes" : "NO");
-                if (k != ref)
-                    printf(", vs %s: %s (worst %+.1f sd)", reb_eval_spec_pipeline_name(s, ref),
+                if (ref >= 0)
+                    printf(", vs %s: %s (worst z %+.1f)", reb_eval_spec_pipeline_name(s, (size_t)ref),
                            c.worst_vs_ref_sd <= 2.0 ? "not worse" : "WORSE", c.worst_vs_ref_sd);
             }
         }
@@ -414,7 +405,7 @@ int cmd_evaluate(int argc, char **argv)
         code = cli_lib_error(CMD, "results", lrc);
         goto done;
     }
-    const int axis = axis_of(r);
+    const int axis = reb_eval_results_axis(r);
     reb_outset *set = NULL;
     reb_results *res = NULL, *csv = NULL;
     char *json = NULL;

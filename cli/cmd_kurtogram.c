@@ -19,19 +19,20 @@
 
 #define CMD "kurtogram"
 
-/* The band selection of `rebsim analyze --band auto`, with its envelope low-pass (envelope.h's
- * default 500 Hz): bands at least twice as wide, above it, below fs / 2.56 (docs/diagnose.md). */
+/* The band selection of `rebsim analyze --band auto` (analysis.h, config.band), for its envelope
+ * low-pass (envelope.h's default 500 Hz): bands at least twice as wide, above it, below fs / 2.56
+ * (docs/diagnose.md). */
 #define DEFAULT_LP_HZ 500.0
 #define USABLE_FRACTION (1.0 / 2.56)
 
-enum { O_HELP = 1, O_OUT, O_FS, O_VARIABLE, O_CHANNEL, O_LEVELS, O_MIN_BW, O_BAND_LO, O_BAND_HI, O_PREWHITEN, O_STFT,
-       O_FORMAT, O_PLOT, O_QUIET };
+enum { O_HELP = 1, O_OUT, O_FS, O_VARIABLE, O_CHANNEL, O_LEVELS, O_MIN_BW, O_LIMITS, O_LP, O_CRITERION, O_PREWHITEN,
+       O_STFT, O_FORMAT, O_PLOT, O_QUIET };
 
 static const cli_opt opts[] = {
     {"help", 0, O_HELP},         {"output", 1, O_OUT},     {"fs", 1, O_FS},           {"variable", 1, O_VARIABLE},
-    {"channel", 1, O_CHANNEL},   {"levels", 1, O_LEVELS},  {"min-bw", 1, O_MIN_BW},   {"band-lo", 1, O_BAND_LO},
-    {"band-hi", 1, O_BAND_HI},   {"prewhiten", 0, O_PREWHITEN}, {"stft", 1, O_STFT},  {"format", 1, O_FORMAT},
-    {"plot", 0, O_PLOT},         {"quiet", 0, O_QUIET},    {NULL, 0, 0},
+    {"channel", 1, O_CHANNEL},   {"levels", 1, O_LEVELS},  {"min-bw", 1, O_MIN_BW},   {"limits", 1, O_LIMITS},
+    {"lp", 1, O_LP},             {"criterion", 1, O_CRITERION}, {"prewhiten", 0, O_PREWHITEN}, {"stft", 1, O_STFT},
+    {"format", 1, O_FORMAT},     {"plot", 0, O_PLOT},      {"quiet", 0, O_QUIET},     {NULL, 0, 0},
 };
 
 static void help(void)
@@ -47,11 +48,18 @@ static void help(void)
            "  --variable NAME    .mat variable or text column [the only one]\n"
            "  --channel N        audio channel / text column, 0-based [0; required for multi-channel audio]\n"
            "  --levels N         deepest level, 1..16 and at most log2(samples) - 7 [7, or the most allowed]\n"
-           "  --min-bw HZ        choose among bands at least this wide [%g: twice the 500 Hz envelope low-pass\n"
-           "                     of 'rebsim analyze', so that the envelope spectrum keeps its band]; 0 = any\n"
-           "  --band-lo HZ       ... whose lower edge is at least this [%g: above the envelope's band]\n"
-           "  --band-hi HZ       ... whose upper edge is at most this [fs / 2.56: below the anti-alias\n"
-           "                     filter's roll-off]; 0 = the Nyquist frequency\n"
+           "  --criterion C      kurtosis: Antoni's, the kurtosis of each band's complex envelope [default];\n"
+           "                     envelope: the kurtosis of each band's squared-envelope spectrum up to --lp\n"
+           "                     (a few strong lines; finds resonances that ring longer than the time\n"
+           "                     between impacts, where Antoni's criterion reads a tone; the default of\n"
+           "                     'rebsim analyze --band auto' and 'rebsim diagnose')\n"
+           "  --lp HZ            the envelope low-pass the band is chosen for [%g, 'rebsim analyze's]: it\n"
+           "                     sets the defaults of --min-bw (2 x) and --limits (LO), and the envelope\n"
+           "                     criterion's range\n"
+           "  --min-bw HZ        choose among bands at least this wide [2 x --lp, so that the envelope\n"
+           "                     spectrum keeps its band]; 0 = any\n"
+           "  --limits LO,HI     ... with edges in LO..HI Hz [--lp,fs/2.56: above the envelope's band, below\n"
+           "                     the anti-alias filter's roll-off]; HI 0 = the Nyquist frequency\n"
            "  --prewhiten        cepstral pre-whitening first (Randall & Sawalhi 2011: x -> IFFT(X / |X|))\n"
            "  --stft N           also the STFT spectral kurtosis with Hann frames of N samples, 75 %% overlap\n"
            "  --format F         h5 (default), mat, npy, csv: the arrays (results.F)\n"
@@ -61,14 +69,15 @@ static void help(void)
            "Writes results.F (table kurtogram: one row per band with level, row, band, lo_hz, hi_hz, fc_hz,\n"
            "kurtosis; with --stft the table spectral_kurtosis) and summary.json (the chosen band, the\n"
            "selection limits, the estimator). One line: the band, its level and kurtosis.\n",
-           2.0 * DEFAULT_LP_HZ, DEFAULT_LP_HZ);
+           DEFAULT_LP_HZ);
 }
 
 typedef struct {
     const char *input, *out, *variable;
-    double fs, min_bw, band_lo, band_hi;
+    double fs, lp, min_bw, band_lo, band_hi;
     size_t channel, levels, stft;
-    int channel_given, prewhiten, plot, quiet, band_hi_given;
+    int channel_given, prewhiten, plot, quiet, min_bw_given, limits_given;
+    reb_kurtogram_criterion criterion;
     reb_results_format fmt;
 } args;
 
@@ -94,8 +103,8 @@ static int folder_synthetic(const char *dir)
 static int parse(int argc, char **argv, args *a)
 {
     memset(a, 0, sizeof *a);
-    a->min_bw = 2.0 * DEFAULT_LP_HZ;
-    a->band_lo = DEFAULT_LP_HZ;
+    a->lp = DEFAULT_LP_HZ;
+    a->criterion = REB_KURTOGRAM_KURTOSIS;
     a->fmt = REB_RESULTS_H5;
     cli_parser ps;
     cli_parser_init(&ps, argc, argv);
@@ -112,12 +121,16 @@ static int parse(int argc, char **argv, args *a)
             a->channel_given = 1;
             break;
         case O_LEVELS: if (cli_parse_size(CMD, "levels", v, &a->levels)) return -1; break;
-        case O_MIN_BW: if (cli_parse_double(CMD, "min-bw", v, &a->min_bw)) return -1; break;
-        case O_BAND_LO: if (cli_parse_double(CMD, "band-lo", v, &a->band_lo)) return -1; break;
-        case O_BAND_HI:
-            if (cli_parse_double(CMD, "band-hi", v, &a->band_hi)) return -1;
-            a->band_hi_given = 1;
+        case O_MIN_BW:
+            if (cli_parse_double(CMD, "min-bw", v, &a->min_bw)) return -1;
+            a->min_bw_given = 1;
             break;
+        case O_LIMITS:
+            if (cli_parse_limits(CMD, v, &a->band_lo, &a->band_hi)) return -1;
+            a->limits_given = 1;
+            break;
+        case O_LP: if (cli_parse_double(CMD, "lp", v, &a->lp)) return -1; break;
+        case O_CRITERION: if (cli_parse_criterion(CMD, v, &a->criterion)) return -1; break;
         case O_PREWHITEN: a->prewhiten = 1; break;
         case O_STFT: if (cli_parse_size(CMD, "stft", v, &a->stft)) return -1; break;
         case O_FORMAT:
@@ -141,13 +154,16 @@ static int parse(int argc, char **argv, args *a)
         cli_error(CMD, "missing -o/--output DIR");
         return -1;
     }
-    const double lims[3] = {a->min_bw, a->band_lo, a->band_hi};
-    const char *names[3] = {"--min-bw", "--band-lo", "--band-hi"};
-    for (int i = 0; i < 3; i++)
-        if (!(lims[i] >= 0.0)) {
-            cli_error(CMD, "%s: %g Hz must be >= 0", names[i], lims[i]);
-            return -1;
-        }
+    if (!(a->lp > 0.0)) {
+        cli_error(CMD, "--lp: %g Hz must be > 0", a->lp);
+        return -1;
+    }
+    if (!a->min_bw_given) a->min_bw = 2.0 * a->lp;
+    if (!a->limits_given) a->band_lo = a->lp;
+    if (!(a->min_bw >= 0.0)) {
+        cli_error(CMD, "--min-bw: %g Hz must be >= 0", a->min_bw);
+        return -1;
+    }
     if (a->levels > REB_KURTOGRAM_MAX_LEVELS) {
         cli_error(CMD, "--levels: %zu is outside 1..%u", a->levels, REB_KURTOGRAM_MAX_LEVELS);
         return -1;
@@ -183,7 +199,8 @@ static void draw(cli_plot *cp, const reb_kurtogram *k, const reb_kurtogram_band 
                          : 0.5 * (reb_kurtogram_row_level(k, r - 1) + reb_kurtogram_row_level(k, r));
     char title[300], ptitle[200], safe[200];
     cli_plot_text(safe, sizeof safe, a->input);
-    snprintf(title, sizeof title, "Fast kurtogram of %.150s%s", safe, a->prewhiten ? " (pre-whitened)" : "");
+    snprintf(title, sizeof title, "Fast kurtogram of %.150s%s%s", safe, a->prewhiten ? " (pre-whitened)" : "",
+             a->criterion == REB_KURTOGRAM_KURTOSIS ? "" : ", envelope-spectrum criterion");
     snprintf(ptitle, sizeof ptitle, "chosen: %.0f..%.0f Hz, level %.2f, kurtosis %.3g (of bands >= %g Hz wide in %g..%g Hz)",
              b->lo_hz, b->hi_hz, b->level, b->kurtosis, kc->min_bw_hz, kc->f_lo_hz, kc->f_hi_hz > 0 ? kc->f_hi_hz : 0.5 * fs);
     reb_figure *f = cli_plot_figure(cp, sk ? 2 : 1, sk ? 1100 : 700, title);
@@ -191,7 +208,8 @@ static void draw(cli_plot *cp, const reb_kurtogram *k, const reb_kurtogram_band 
     reb_panel *p = reb_figure_panel(f, 0);
     cli_plot_labels(cp, p, "Frequency [Hz]", "Level k (band width fs / 2^(k+1))", ptitle);
     reb_image_opts io = reb_image_opts_default();
-    io.zlabel = "Kurtosis of the complex envelope [1]";
+    io.zlabel = a->criterion == REB_KURTOGRAM_KURTOSIS ? "Kurtosis of the complex envelope [1]"
+                                                       : "Kurtosis of the squared-envelope spectrum [1]";
     cli_plot_ck(cp, reb_panel_add_image(p, g, C, R, xe, ye, &io), "figure image");
     size_t row = b->row;
     outline(cp, p, b->lo_hz, b->hi_hz, ye[row], ye[row + 1]);
@@ -253,7 +271,9 @@ int cmd_kurtogram(int argc, char **argv)
     kc.levels = a.levels ? (unsigned)a.levels : (max_lv < 7 ? max_lv : 7);
     kc.min_bw_hz = a.min_bw;
     kc.f_lo_hz = a.band_lo;
-    kc.f_hi_hz = a.band_hi_given ? a.band_hi : USABLE_FRACTION * fs;
+    kc.f_hi_hz = a.limits_given ? a.band_hi : USABLE_FRACTION * fs;
+    kc.criterion = a.criterion;
+    kc.es_max_hz = a.lp;
     if (kc.levels == 0) {
         cli_error(CMD, "%s: %zu samples are too few for a kurtogram (at least 256)", sig_path, sig.n);
         code = REB_EXIT_FAIL;
@@ -272,7 +292,7 @@ int cmd_kurtogram(int argc, char **argv)
     }
     reb_kurtogram_band b;
     if ((rc = reb_kurtogram_execute(k, x, &b))) {
-        code = cli_lib_error(CMD, rc == REB_ENODATA ? "--min-bw/--band-lo/--band-hi" : sig_path, rc);
+        code = cli_lib_error(CMD, rc == REB_ENODATA ? "--min-bw/--limits" : sig_path, rc);
         goto done;
     }
     if (a.stft) {
@@ -320,9 +340,17 @@ int cmd_kurtogram(int argc, char **argv)
                     "hi_hz", jnum(kc.f_hi_hz > 0 ? kc.f_hi_hz : 0.5 * fs), "band", "lo_hz", jnum(b.lo_hz), "hi_hz",
                     jnum(b.hi_hz), "fc_hz", jnum(b.fc_hz), "bw_hz", jnum(b.bw_hz), "level", jnum(b.level), "row",
                     (json_int_t)b.row, "index", (json_int_t)b.band, "kurtosis", jnum(b.kurtosis), "kurtosis_definition",
-                    "K = <|c - <c>|^4> / <|c - <c>|^2>^2 - 2 of the complex envelope c of each band of the 1/3-binary "
-                    "tree of the analytic signal (Antoni 2007, Eq. 5; the first 16 samples of each band left out); the "
-                    "band chosen is the largest K among the bands within the selection");
+                    a.criterion == REB_KURTOGRAM_KURTOSIS
+                        ? "K = <|c - <c>|^4> / <|c - <c>|^2>^2 - 2 of the complex envelope c of each band of the "
+                          "1/3-binary tree of the analytic signal (Antoni 2007, Eq. 5; the first 16 samples of each "
+                          "band left out); the band chosen is the largest K among the bands within the selection"
+                        : "K = (B + 1) / B <q^2> - 2 of the squared envelope's spectrum q (bin powers divided by the "
+                          "means of their blocks of B = 32 bins, up to es_max_hz) of each band of the 1/3-binary tree "
+                          "(Antoni 2007); 0 for noise on average; the band chosen is the largest K within the selection");
+    if (sum) {
+        json_object_set_new(sum, "criterion", json_string(a.criterion == REB_KURTOGRAM_KURTOSIS ? "kurtosis" : "envelope"));
+        if (a.criterion == REB_KURTOGRAM_ENVELOPE_SPECTRUM) json_object_set_new(sum, "es_max_hz", jnum(kc.es_max_hz));
+    }
     if (sum && sk) json_object_set_new(sum, "stft", json_pack("{s:I,s:I}", "window", (json_int_t)a.stft, "frames",
                                                               (json_int_t)frames));
     text = sum ? json_dumps(sum, JSON_INDENT(2) | JSON_REAL_PRECISION(12)) : NULL;

@@ -40,6 +40,15 @@ assert max(k["kurtosis"][j] for j in range(n) if k["hi_hz"][j] - k["lo_hz"][j] >
            and k["hi_hz"][j] <= 25000 / 2.56) == b["kurtosis"]
 PY
 
+# the envelope-spectrum criterion at the paper's speed (1000 rpm: the resonances ring through the
+# 12.3 ms between impacts, Antoni's criterion reads them as tones): the band holds 6.3 kHz
+"$cli" generate --speed constant --rpm 1000 --duration 2 --snr 0 --quiet -o "$tmp/gp" || bad "generate 1000 rpm"
+"$cli" kurtogram "$tmp/gp" --criterion envelope --quiet -o "$tmp/ke" 2>"$tmp/e" || bad "envelope criterion exit: $(cat "$tmp/e")"
+lo=$(field "$tmp/ke/summary.json" lo_hz); hi=$(field "$tmp/ke/summary.json" hi_hz)
+inside "$lo" 6300 "$hi" || bad "1000 rpm, envelope criterion: band $lo..$hi Hz misses the 6.3 kHz resonance"
+grep -q '"criterion": "envelope"' "$tmp/ke/summary.json" || bad "criterion not recorded"
+grep -q '"es_max_hz": 500' "$tmp/ke/summary.json" || bad "es_max_hz not recorded"
+
 # CSV and the STFT spectral kurtosis, pre-whitened
 "$cli" kurtogram "$tmp/gen/signal.wav" --format csv --stft 64 --prewhiten --quiet -o "$tmp/kc" 2>"$tmp/e" \
     || bad "csv exit: $(cat "$tmp/e")"
@@ -74,11 +83,15 @@ expect_error levels "$w" --levels
 expect_error levels "$w" --levels 17
 expect_error "at most 9 levels" "$w" --levels 12
 expect_error min-bw "$w" --min-bw -5
-expect_error "no band" "$w" --band-lo 3000 --band-hi 3500
+expect_error "no band" "$w" --limits 3000,3500
+expect_error limits "$w" --limits 3000
+expect_error limits "$w" --limits 3000,2000
+expect_error criterion "$w" --criterion peak
+expect_error lp "$w" --lp 0
 expect_error missing.wav "$tmp/missing.wav"
 expect_error stft "$w" --stft 2
 expect_error format "$w" --format xls
 "$cli" kurtogram "$tmp/gen/signal.wav" >"$tmp/o" 2>"$tmp/e" && bad "accepted without -o"
 "$cli" kurtogram --help >"$tmp/o" || bad "help exit"
-for o in levels min-bw band-lo band-hi prewhiten stft format plot; do grep -q -- "--$o" "$tmp/o" || bad "help lacks --$o"; done
+for o in levels criterion lp min-bw limits prewhiten stft format plot; do grep -q -- "--$o" "$tmp/o" || bad "help lacks --$o"; done
 exit $fail

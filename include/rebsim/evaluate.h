@@ -61,6 +61,12 @@ size_t reb_eval_spec_examples(const reb_eval_spec *s);    /* 2 N P */
 size_t reb_eval_spec_chunk(const reb_eval_spec *s);       /* examples per chunk file */
 size_t reb_eval_spec_pipelines(const reb_eval_spec *s);
 const char *reb_eval_spec_pipeline_name(const reb_eval_spec *s, size_t k); /* NULL beyond */
+/* The reference of pipeline k for the "not worse" check, or -1: the pipeline its "reference" names
+ * ("none": -1), else by default, for a kurtogram band, the fixed-band pipeline with the same
+ * pre-whitening and order tracking (else the same order tracking without pre-whitening), and for a
+ * pre-whitened fixed band the plain fixed band with the same order tracking; a plain fixed band
+ * has none. */
+int reb_eval_spec_reference(const reb_eval_spec *s, size_t k);
 /* The threshold S* = -log10(alpha) of the detection score. */
 double reb_eval_spec_threshold(const reb_eval_spec *s);
 /* Canonical JSON text of the spec (sorted keys, compact); owned by s. */
@@ -101,6 +107,10 @@ typedef struct {
 
 typedef struct reb_eval_results reb_eval_results;
 
+/* The share p = x / n of n trials, its standard error sqrt(p (1 - p) / n) and 95 % Wilson interval
+ * [lo, hi] (NaN for n = 0). */
+void reb_eval_share(size_t x, size_t n, double *p, double *sd, double *lo, double *hi);
+
 /* Read every chunk file of out_dir (all must exist: REB_ENODATA names the first missing one) and
  * aggregate. Returns REB_OK, REB_ENODATA, REB_EFORMAT (a chunk file that does not hold this spec's
  * rows), REB_EIO, REB_ENOMEM. */
@@ -113,6 +123,9 @@ const char *reb_eval_results_param_name(const reb_eval_results *r, size_t k);
 double reb_eval_results_param(const reb_eval_results *r, size_t g, size_t k);
 /* Index of the grid parameter named (e.g. "snr_db"), or -1. */
 int reb_eval_results_param_index(const reb_eval_results *r, const char *name);
+/* The axis of the checks and figures: snr_db when in the grid, else the first grid parameter;
+ * -1 without a grid. */
+int reb_eval_results_axis(const reb_eval_results *r);
 
 /* Cell of pipeline k at grid point g; pooled over all grid points when g == (size_t)-1. */
 const reb_eval_cell *reb_eval_results_cell(const reb_eval_results *r, size_t g, size_t k);
@@ -126,18 +139,21 @@ size_t reb_eval_results_roc(const reb_eval_results *r, size_t k, const double **
                             const double **thr, double *auc);
 size_t reb_eval_results_roc_point(const reb_eval_results *r); /* its grid point */
 
-/* The checks of docs/diagnose.md, for pipeline k along the grid parameter `axis` (the others held):
- * monotone = Pd never falls by more than 2 combined standard errors from one value to the next;
- * and against pipeline `ref` (the fixed band): worse = the largest Pd(ref) - Pd(k) over the grid
- * in units of the combined standard error (<= 2 passes). */
+/* The checks of docs/diagnose.md, for pipeline k along the grid parameter `axis` (the others held).
+ * Differences of two detection rates are measured by the two-proportion z statistic
+ * z = (p1 - p2) / sqrt(p (1 - p) 2 / N), p the pooled rate (p1 + p2) / 2 (z = 0 when p is 0 or 1):
+ * monotone = Pd never falls by more than z = 2 from one value of the axis to the next;
+ * worst_vs_ref_sd = the largest z of Pd(ref) - Pd(k) over the grid (NaN when ref is (size_t)-1);
+ * "not worse" when it is <= 2. Returns REB_OK, REB_EINVAL (k, axis or ref out of range). */
 typedef struct {
     int monotone;             /* 1 when it holds at every step */
-    double worst_drop_sd;     /* the largest fall, in combined standard errors (<= 0: none) */
-    double worst_vs_ref_sd;   /* the largest shortfall against ref, in combined standard errors */
+    double worst_drop_sd;     /* the largest fall, as z (<= 0: none) */
+    double worst_vs_ref_sd;   /* the largest shortfall against ref, as z (NaN: no reference) */
 } reb_eval_check;
 int reb_eval_results_check(const reb_eval_results *r, size_t k, size_t axis, size_t ref, reb_eval_check *c);
 
-/* Everything above as JSON text (indent 2, a final newline), with the spec; *out freed with free().
+/* Everything above as JSON text (indent 2, a final newline), with the spec and, per pipeline, its
+ * reference and checks along reb_eval_results_axis; *out freed with free().
  * Returns REB_OK, REB_ENOMEM. */
 int reb_eval_results_json(const reb_eval_results *r, char **out);
 

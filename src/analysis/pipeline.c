@@ -1415,7 +1415,7 @@ static json_t *reb__summary(const reb_pipeline *p, json_t *js)
     reb__jset(bd, "hi_hz", reb__jnum(R->envelope.bp_hi_hz > 0.0 ? R->envelope.bp_hi_hz : 0.5 * R->fs_hz));
     if (R->band.kurtogram) {
         const reb_kurtogram_band *kb = &R->band.chosen;
-        reb__jset(bd, "criterion", json_string(R->band.criterion == REB_KURTOGRAM_KURTOSIS ? "kurtosis" : "envelope_spectrum"));
+        reb__jset(bd, "criterion", json_string(R->band.criterion == REB_KURTOGRAM_KURTOSIS ? "kurtosis" : "envelope"));
         reb__jset(bd, "levels", json_integer(R->band.levels));
         reb__jset(bd, "samples", json_integer((json_int_t)R->band.samples));
         reb__jset(bd, "min_bw_hz", reb__jnum(R->band.min_bw_hz));

@@ -18,6 +18,8 @@ typedef struct {
     int prewhiten;       /* 1: cepstral pre-whitening first */
     int order_tracking;  /* 1: envelope order spectrum with markers from the true shaft speed */
     unsigned levels;     /* kurtogram levels (0 = the most the record allows, at most 7) */
+    char reference[32];  /* "reference" as given ("" = the default rule; "none" = no reference) */
+    int ref;             /* the reference pipeline's index, -1 = none (reb_eval_spec_reference) */
 } reb__eval_pipeline;
 
 struct reb_eval_spec {

@@ -33,8 +33,7 @@ static double *score_at(const reb_eval_results *r, size_t k, int c, size_t g)
     return r->scores + ((k * 2 + (size_t)c) * r->P + g) * r->N;
 }
 
-/* Share x / n with its standard error and 95 % Wilson interval. */
-static void share(size_t x, size_t n, double *p, double *sd, double *lo, double *hi)
+void reb_eval_share(size_t x, size_t n, double *p, double *sd, double *lo, double *hi)
 {
     const double nn = (double)n, ph = nn > 0 ? (double)x / nn : NAN, z2 = Z95 * Z95;
     *p = ph;
@@ -66,8 +65,8 @@ static void cell_of(const double *f, size_t nf, const double *h, size_t nh, doub
     c->n_healthy = nh;
     for (size_t i = 0; i < nf; i++) c->n_detected += f[i] > thr;
     for (size_t i = 0; i < nh; i++) c->n_false += h[i] > thr;
-    share(c->n_detected, nf, &c->pd, &c->pd_sd, &c->pd_lo, &c->pd_hi);
-    share(c->n_false, nh, &c->pfa, &c->pfa_sd, &c->pfa_lo, &c->pfa_hi);
+    reb_eval_share(c->n_detected, nf, &c->pd, &c->pd_sd, &c->pd_lo, &c->pd_hi);
+    reb_eval_share(c->n_false, nh, &c->pfa, &c->pfa_sd, &c->pfa_lo, &c->pfa_hi);
     c->score_fault_median = median_of(f, nf, tmp);
     c->score_healthy_median = median_of(h, nh, tmp);
 }
@@ -251,6 +250,12 @@ size_t reb_eval_results_roc(const reb_eval_results *r, size_t k, const double **
     return r->roc_n[k];
 }
 size_t reb_eval_results_roc_point(const reb_eval_results *r) { return r->s->roc_point; }
+int reb_eval_results_axis(const reb_eval_results *r)
+{
+    int k = reb_eval_results_param_index(r, "snr_db");
+    if (k >= 0) return k;
+    return r->s->n_grid ? 0 : -1;
+}
 
 /* Grid points g and g2 differ only in parameter `axis`. */
 static int same_but(const reb_eval_results *r, size_t g, size_t g2, size_t axis)
@@ -261,19 +266,25 @@ static int same_but(const reb_eval_results *r, size_t g, size_t g2, size_t axis)
     return 1;
 }
 
+/* The two-proportion z statistic of a - b, both of N trials (evaluate.h). */
+static double z_diff(double a, double b, size_t N)
+{
+    const double p = 0.5 * (a + b), v = p * (1.0 - p) * 2.0 / (double)N;
+    return v > 0.0 ? (a - b) / sqrt(v) : 0.0;
+}
+
 int reb_eval_results_check(const reb_eval_results *r, size_t k, size_t axis, size_t ref, reb_eval_check *c)
 {
-    if (k >= r->K || ref >= r->K || (r->s->n_grid && axis >= r->s->n_grid))
+    if (k >= r->K || (ref != (size_t)-1 && ref >= r->K) || (r->s->n_grid && axis >= r->s->n_grid))
         return reb__error(REB_EINVAL, "evaluate check: pipeline %zu, axis %zu or reference %zu out of range", k, axis, ref);
     const size_t G = r->s->n_grid;
     c->monotone = 1;
     c->worst_drop_sd = -INFINITY;
-    c->worst_vs_ref_sd = -INFINITY;
+    c->worst_vs_ref_sd = ref == (size_t)-1 || ref == k ? NAN : -INFINITY;
     for (size_t g = 0; g < r->P; g++) {
-        const reb_eval_cell *a = &r->cells[g * r->K + k], *b = &r->cells[g * r->K + ref];
-        double sd = sqrt(a->pd_sd * a->pd_sd + b->pd_sd * b->pd_sd);
-        double z = (b->pd - a->pd) / (sd > 0 ? sd : 1.0 / (double)r->N);
-        if (k != ref) c->worst_vs_ref_sd = fmax(c->worst_vs_ref_sd, z);
+        const reb_eval_cell *a = &r->cells[g * r->K + k];
+        if (!isnan(c->worst_vs_ref_sd))
+            c->worst_vs_ref_sd = fmax(c->worst_vs_ref_sd, z_diff(r->cells[g * r->K + ref].pd, a->pd, r->N));
         if (!G) continue;
         /* the next larger value of the axis with the other parameters held */
         size_t next = r->P;
@@ -282,9 +293,7 @@ int reb_eval_results_check(const reb_eval_results *r, size_t k, size_t axis, siz
                 (next == r->P || r->param[g2 * G + axis] < r->param[next * G + axis]))
                 next = g2;
         if (next == r->P) continue;
-        const reb_eval_cell *n2 = &r->cells[next * r->K + k];
-        double s2 = sqrt(a->pd_sd * a->pd_sd + n2->pd_sd * n2->pd_sd);
-        double drop = (a->pd - n2->pd) / (s2 > 0 ? s2 : 1.0 / (double)r->N);
+        const double drop = z_diff(a->pd, r->cells[next * r->K + k].pd, r->N);
         c->worst_drop_sd = fmax(c->worst_drop_sd, drop);
         if (drop > 2.0) c->monotone = 0;
     }
@@ -322,6 +331,10 @@ int reb_eval_results_json(const reb_eval_results *r, char **out)
     json_object_set_new(root, "alpha", num(s->alpha));
     json_object_set_new(root, "repetitions", json_integer((json_int_t)r->N));
     json_object_set_new(root, "grid_points", json_integer((json_int_t)r->P));
+    json_object_set_new(root, "checks_definition",
+                        json_string("along the axis (snr_db, else the first grid parameter), the others held: monotone = "
+                                    "Pd never falls by more than z = 2 from one value to the next; not_worse = Pd(reference) "
+                                    "- Pd never exceeds z = 2; z = the two-proportion statistic with the pooled rate"));
     json_object_set_new(root, "statistic",
                         json_string("score of the fault's comb (diagnose.h): -log10 of its false-alarm probability; "
                                     "detected when score > threshold = -log10(alpha)"));
@@ -349,6 +362,17 @@ int reb_eval_results_json(const reb_eval_results *r, char **out)
             json_array_append_new(json_object_get(roc, "threshold"), num(ta[i]));
         }
         json_object_set_new(pj, "roc", roc);
+        const int ref = s->pipes[k].ref, axis = reb_eval_results_axis(r);
+        json_object_set_new(pj, "reference", ref >= 0 ? json_string(s->pipes[ref].name) : json_null());
+        reb_eval_check ck;
+        if (axis >= 0 && reb_eval_results_check(r, k, (size_t)axis, ref >= 0 ? (size_t)ref : (size_t)-1, &ck) == REB_OK) {
+            json_t *cj = json_pack("{s:s,s:b,s:o,s:o,s:o}", "axis", reb_eval_results_param_name(r, (size_t)axis),
+                                   "monotone", ck.monotone, "worst_drop_z", num(ck.worst_drop_sd), "worst_vs_reference_z",
+                                   num(ck.worst_vs_ref_sd), "not_worse",
+                                   isnan(ck.worst_vs_ref_sd) ? json_null() : json_boolean(ck.worst_vs_ref_sd <= 2.0));
+            if (!cj) goto oom;
+            json_object_set_new(pj, "checks", cj);
+        }
         json_array_append_new(pipes, pj);
     }
     for (size_t g = 0; g < r->P; g++) {

@@ -81,7 +81,7 @@ static int count_in(const json_t *v, const char *path, double lo, double hi, siz
 static int parse_pipeline(const json_t *j, size_t k, reb__eval_pipeline *p)
 {
     static const char *const keys[] = {"name", "band", "criterion", "hp_hz", "bp_hi_hz", "lp_hz", "prewhiten",
-                                       "order_tracking", "levels", "comment", NULL};
+                                       "order_tracking", "levels", "reference", "comment", NULL};
     char path[64], sub[96];
     snprintf(path, sizeof path, "pipelines[%zu]", k);
     if (!json_is_object(j)) return fail(path, "must be an object");
@@ -138,6 +138,40 @@ static int parse_pipeline(const json_t *j, size_t k, reb__eval_pipeline *p)
     size_t lv = 0;
     if (v && (rc = count_in(v, sub, 1, REB_KURTOGRAM_MAX_LEVELS, &lv))) return rc;
     p->levels = (unsigned)lv;
+    v = json_object_get(j, "reference");
+    snprintf(sub, sizeof sub, "%s.reference", path);
+    if (v && (!json_is_string(v) || !json_string_value(v)[0] || strlen(json_string_value(v)) >= sizeof p->reference))
+        return fail(sub, "must be the name of another pipeline, or \"none\"");
+    if (v) snprintf(p->reference, sizeof p->reference, "%s", json_string_value(v));
+    return REB_OK;
+}
+
+/* The reference of pipeline k (evaluate.h, reb_eval_spec_reference): the named one, or by default
+ * for a kurtogram band the fixed-band pipeline of the same pre-whitening and order tracking (else
+ * the one without pre-whitening), for a pre-whitened fixed band the plain fixed band of the same
+ * order tracking; -1 = none. */
+static int resolve_reference(reb_eval_spec *s, size_t k)
+{
+    reb__eval_pipeline *p = &s->pipes[k];
+    char sub[64];
+    snprintf(sub, sizeof sub, "pipelines[%zu].reference", k);
+    p->ref = -1;
+    if (strcmp(p->reference, "none") == 0) return REB_OK;
+    if (p->reference[0]) {
+        for (size_t i = 0; i < s->n_pipes; i++)
+            if (strcmp(s->pipes[i].name, p->reference) == 0) p->ref = (int)i;
+        if (p->ref < 0) return fail(sub, "names no pipeline of the spec");
+        if ((size_t)p->ref == k) return fail(sub, "names the pipeline itself");
+        return REB_OK;
+    }
+    if (!p->band_auto && !p->prewhiten) return REB_OK;
+    for (int pass = 0; pass < 2 && p->ref < 0; pass++) {
+        const int pw = pass == 0 && p->band_auto ? p->prewhiten : 0;
+        for (size_t i = 0; i < s->n_pipes && p->ref < 0; i++) {
+            const reb__eval_pipeline *q = &s->pipes[i];
+            if (i != k && !q->band_auto && q->prewhiten == pw && q->order_tracking == p->order_tracking) p->ref = (int)i;
+        }
+    }
     return REB_OK;
 }
 
@@ -293,6 +327,8 @@ static int parse_root(reb_eval_spec *s, json_t *root, const char *base_dir)
                 return fail(sub, "used twice");
             }
     }
+    for (size_t k = 0; k < s->n_pipes; k++)
+        if ((rc = resolve_reference(s, k))) return rc;
 
     /* detector */
     s->harmonics = 5;
@@ -397,6 +433,7 @@ const char *reb_eval_spec_pipeline_name(const reb_eval_spec *s, size_t k)
     return k < s->n_pipes ? s->pipes[k].name : NULL;
 }
 double reb_eval_spec_threshold(const reb_eval_spec *s) { return s->threshold; }
+int reb_eval_spec_reference(const reb_eval_spec *s, size_t k) { return k < s->n_pipes ? s->pipes[k].ref : -1; }
 const char *reb_eval_spec_canonical(const reb_eval_spec *s) { return s->canonical; }
 const reb_dataset_spec *reb_eval_spec_dataset(const reb_eval_spec *s) { return s->ds; }
 
