@@ -240,6 +240,11 @@ static int parse_root(reb_eval_spec *s, json_t *root, const char *base_dir)
             s->grid_param[s->n_grid++] = p;
         }
 
+    /* the fault's order: the params' (or the grid's), else the bearing's */
+    if (!json_object_get(root, "bearing") && !(params && json_object_get(params, "order")) &&
+        !(grid && json_object_get(grid, "order")))
+        return fail("params.order", "needed: the fault's order (events per shaft revolution), or a \"bearing\"");
+
     /* the dataset: "fault" and its severity-0 twin "healthy", the grid in each class's params */
     v = json_object_get(root, "fault");
     const char *fault = "outer";
