@@ -90,18 +90,8 @@ for f in detection_fixed detection_auto_pw detection_orders roc_fixed roc_auto_p
 done
 head -1 "$tmp/csv/roc_orders.csv" | grep -q '^pfa,pd,threshold$' || bad "roc csv header: $(head -1 "$tmp/csv/roc_orders.csv")"
 
-# bad input: one line naming WORD, exit != 0, no output folder (expect_error WORD SPEC-TEXT)
-expect_error() {
-    word=$1
-    printf '%s\n' "$2" >"$tmp/bad.json"
-    out="$tmp/bad"
-    if "$cli" evaluate "$tmp/bad.json" -o "$out" --quiet >"$tmp/o" 2>"$tmp/e"; then bad "accepted: $2"; return; fi
-    [ "$(wc -l <"$tmp/e")" -eq 1 ] || bad "not one line for: $2 ($(cat "$tmp/e"))"
-    grep -q '^rebsim evaluate: error: ' "$tmp/e" || bad "no prefix for: $2 ($(cat "$tmp/e"))"
-    grep -q -- "$word" "$tmp/e" || bad "message for $2 does not name $word: $(cat "$tmp/e")"
-    [ -e "$out" ] && bad "a failed run left $out"
-    rm -rf "$out"
-}
+# bad input: one line naming WORD, exit != 0, no output folder (support/cli_scratch.sh)
+expect_error() { printf '%s\n' "$2" >"$tmp/bad.json"; refused evaluate "$1" "$tmp/bad.json" --quiet; }
 P='"pipelines": [{"name": "fixed"}]'
 O='"params": {"order": 4.88}'
 expect_error repetitions "{\"grid\": {\"snr_db\": [0]}, $O, $P}"

@@ -67,17 +67,8 @@ else
     echo "note: $cwru not found, CWRU case skipped"
 fi
 
-# bad input: one line naming WORD, exit != 0, no output folder (expect_error WORD ARGS...)
-expect_error() {
-    word=$1; shift
-    out="$tmp/bad"
-    if "$cli" kurtogram "$@" -o "$out" >"$tmp/o" 2>"$tmp/e"; then bad "accepted: $*"; return; fi
-    [ "$(wc -l <"$tmp/e")" -eq 1 ] || bad "not one line for: $* ($(cat "$tmp/e"))"
-    grep -q '^rebsim kurtogram: error: ' "$tmp/e" || bad "no prefix for: $* ($(cat "$tmp/e"))"
-    grep -q -- "$word" "$tmp/e" || bad "message for $* does not name $word: $(cat "$tmp/e")"
-    [ -e "$out" ] && bad "a failed run left $out"
-    rm -rf "$out"
-}
+# bad input: one line naming WORD, exit != 0, no output folder (support/cli_scratch.sh)
+expect_error() { word=$1; shift; refused kurtogram "$word" "$@"; }
 w="$tmp/gen/signal.wav"
 expect_error levels "$w" --levels
 expect_error levels "$w" --levels 17

@@ -6,3 +6,14 @@ mkdir -p "$tmp" || exit 1
 trap 'rm -rf "$tmp"' EXIT
 fail=0
 bad() { echo "FAIL: $*"; fail=1; }
+# refused COMMAND WORD ARGS...: `$cli COMMAND ARGS... -o $tmp/bad` fails with exactly one line
+# "rebsim COMMAND: error: ..." on stderr naming WORD, and leaves no $tmp/bad.
+refused() {
+    rcmd=$1; rword=$2; shift 2
+    if "$cli" "$rcmd" "$@" -o "$tmp/bad" >"$tmp/refused.o" 2>"$tmp/refused.e"; then bad "accepted: $*"; return; fi
+    [ "$(wc -l <"$tmp/refused.e")" -eq 1 ] || bad "not one line for: $* ($(cat "$tmp/refused.e"))"
+    grep -q "^rebsim $rcmd: error: " "$tmp/refused.e" || bad "no prefix for: $* ($(cat "$tmp/refused.e"))"
+    grep -q -- "$rword" "$tmp/refused.e" || bad "message for $* does not name $rword: $(cat "$tmp/refused.e")"
+    [ -e "$tmp/bad" ] && bad "a failed run left $tmp/bad"
+    rm -rf "$tmp/bad"
+}
