@@ -199,9 +199,13 @@ static void test_diagnose_cwru(void **state)
                       band ? "kurtogram" : "fixed", R->envelope.hp_hz, R->envelope.bp_hi_hz, D->cls[0].score,
                       D->cls[1].score, D->cls[2].score, D->cls[3].score, reb_diag_class_label(D->verdict));
         assert_int_equal(D->verdict, REB_DIAG_OUTER);
+        /* a constant rpm: the verdict is the envelope spectrum's (in Hz) */
+        assert_ptr_equal(R->verdict, &R->diagnosis);
+        assert_null(R->verdict_set);
         char *js = NULL;
         assert_int_equal(reb_pipeline_summary_json(p, NULL, &js), REB_OK);
         assert_non_null(strstr(js, "\"verdict\": \"outer\""));
+        assert_non_null(strstr(js, "\"diagnosis\": {\n    \"spectrum\": \"envelope\",\n    \"axis\": \"Hz\""));
         assert_non_null(strstr(js, "\"selection\": \"" ));
         reb_free(js);
         reb_pipeline_destroy(p);
@@ -212,7 +216,8 @@ static void test_diagnose_cwru(void **state)
 /* The paper's speed profile (1000 rpm +- 5.5 Hz at 1 Hz: 66 % fluctuation), an outer-race fault at
  * the paper's BPFO 4.88, 4 s at 0 dB: the fault's comb scores above its threshold in the envelope
  * order spectrum of the shaft markers reconstructed from the speed, not in the smeared Hz spectrum.
- * The whole summary is the same at 1 and 2 threads, with every stage on. */
+ * The whole summary is the same at 1 and 2 threads, with every stage on; with a bearing's classes
+ * the verdict is read from that order spectrum (report.verdict). */
 static void test_diagnose_orders(void **state)
 {
     (void)state;
@@ -222,11 +227,15 @@ static void test_diagnose_orders(void **state)
     size_t n;
     double *speed = NULL;
     double *x = generate(&g, &n, &speed);
+    const reb_bearing_entry *e;
+    assert_int_equal(reb_bearing_lookup("6205", &e), REB_OK);
     char *js[2] = {NULL, NULL};
     for (unsigned th = 1; th <= 2; th++) {
         reb_pipeline_config c = reb_pipeline_config_default(g.fs_hz);
         c.fault.order = 4.88;
         c.diagnose.enable = 1;
+        c.diagnose.has_bearing = 1; /* the classes too: their verdict is read from the shaft set */
+        c.diagnose.bearing = e->geometry;
         c.band.select = REB_PIPELINE_BAND_KURTOGRAM;
         c.prewhiten = 1;
         c.threads = th;
@@ -243,7 +252,10 @@ static void test_diagnose_orders(void **state)
                           R->diagnosis.fault.score, shaft->fault.score, shaft->fault_threshold);
         assert_true(shaft->fault_detected);
         assert_true(shaft->fault.score > R->diagnosis.fault.score);
+        /* a speed array: the verdict is the shaft markers' order spectrum's */
+        assert_true(R->verdict_set && R->verdict_set->kind == REB_SET_SHAFT && R->verdict == shaft);
         assert_int_equal(reb_pipeline_summary_json(p, NULL, &js[th - 1]), REB_OK);
+        assert_non_null(strstr(js[th - 1], "\"diagnosis\": {\n    \"spectrum\": \"shaft\",\n    \"axis\": \"order\""));
         reb_pipeline_destroy(p);
     }
     assert_string_equal(js[0], js[1]);

@@ -365,6 +365,14 @@ typedef struct {
     } band;
     int prewhitened;         /* 1: the envelope and order tracking ran on the pre-whitened record */
     reb_pipeline_diagnosis diagnosis; /* of the envelope spectrum (axis in Hz) */
+    /* The diagnosis the verdict is read from (docs/diagnose.md; summary.json "diagnosis"), NULL
+     * when no spectrum got the four classes: the envelope order spectrum of the tacho markers,
+     * else of the pre-generated markers, else of the shaft markers of a speed array (the order
+     * axis follows a varying speed; the Hz axis smears its lines), else the envelope spectrum in
+     * Hz (a constant rpm, or no marker set tracked). verdict_set: that marker set, NULL for the
+     * envelope spectrum. */
+    const reb_pipeline_diagnosis *verdict;
+    const reb_pipeline_set *verdict_set;
 } reb_pipeline_report;
 
 typedef struct reb_pipeline reb_pipeline;

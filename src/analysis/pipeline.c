@@ -1136,6 +1136,28 @@ static void reb__release(const reb_pipeline_input *in)
     }
 }
 
+/* The spectrum the verdict is read from (analysis.h, report.verdict): the order spectra follow a
+ * varying speed, so a tracked set's wins over the envelope spectrum in Hz - the tacho's, then the
+ * pre-generated markers', then the shaft markers of a speed array (not those of a constant rpm,
+ * whose order spectrum is the Hz one rescaled). */
+static void reb__verdict(reb_pipeline *p)
+{
+    reb_pipeline_report *R = &p->rep;
+    static const reb_pipeline_set_kind pref[3] = {REB_SET_TACHO, REB_SET_PREGENERATED, REB_SET_SHAFT};
+    const int speed_array = strcmp(R->mean_shaft_source, "speed") == 0;
+    for (int i = 0; i < 3; i++)
+        for (size_t k = 0; k < R->n_sets; k++) {
+            const reb_pipeline_set *S = &p->sets[k];
+            if (S->kind != pref[i] || (S->kind == REB_SET_SHAFT && !speed_array)) continue;
+            if (S->tracked && S->diagnosis && S->diagnosis->done && S->diagnosis->has_classes) {
+                R->verdict = S->diagnosis;
+                R->verdict_set = S;
+                return;
+            }
+        }
+    if (R->diagnosis.done && R->diagnosis.has_classes) R->verdict = &R->diagnosis;
+}
+
 static int reb__run(reb_pipeline *p, const reb_pipeline_input *in)
 {
     reb_pipeline_report *R = &p->rep;
@@ -1223,6 +1245,7 @@ static int reb__run(reb_pipeline *p, const reb_pipeline_input *in)
     if (!p->cfg.order.track && R->n_sets) reb__note(p, "order tracking skipped: order.track = 0");
     for (size_t k = 0; k < R->n_sets && isfinite(R->mean_shaft_hz) && p->cfg.order.track; k++)
         if ((rc = reb__step_set(p, &p->sets[k], &esig, in->n))) return rc;
+    reb__verdict(p);
     return REB_OK;
 }
 
@@ -1480,6 +1503,24 @@ static json_t *reb__summary(const reb_pipeline *p, json_t *js)
         reb__jset(sets, S->label, o);
     }
     reb__jset(js, "marker_sets", sets);
+    if (R->verdict) {
+        /* the verdict's spectrum (report.verdict), its scores at a glance, then all of its numbers */
+        const reb_diag_report *C = &R->verdict->classes;
+        json_t *d = json_object(), *sc = json_object();
+        reb__jset(d, "spectrum", json_string(R->verdict_set ? R->verdict_set->label : "envelope"));
+        reb__jset(d, "axis", json_string(R->verdict_set ? "order" : "Hz"));
+        reb__jset(d, "shaft_hz", reb__jnum(R->mean_shaft_hz));
+        reb__jset(d, "verdict", json_string(reb_diag_class_name(C->verdict)));
+        reb__jset(d, "verdict_label", json_string(reb_diag_class_label(C->verdict)));
+        reb__jset(d, "threshold", reb__jnum(C->threshold));
+        for (int k = 0; k < REB_DIAG_NCLASSES; k++)
+            reb__jset(sc, reb_diag_class_name(k), C->tested[k] ? reb__jnum(C->cls[k].score) : json_null());
+        reb__jset(d, "scores", sc);
+        json_t *all = reb__jdiag(p, R->verdict, R->verdict_set == NULL);
+        json_object_update_missing(d, all);
+        json_decref(all);
+        reb__jset(js, "diagnosis", d);
+    }
     json_t *tr = json_array();
     for (size_t i = 0; i < R->n_transforms; i++) {
         char f[128];
