@@ -23,6 +23,7 @@ int cmd_dataset(int argc, char **argv);
 int cmd_paper(int argc, char **argv);
 int cmd_kurtogram(int argc, char **argv);
 int cmd_evaluate(int argc, char **argv);
+int cmd_diagnose(int argc, char **argv);
 
 /* Print "rebsim <cmd>: error: <message>" on one line to stderr. */
 void cli_error(const char *cmd, const char *fmt, ...)

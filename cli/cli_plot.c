@@ -639,3 +639,53 @@ reb_figure *cli_fig_decay(cli_plot *cp, const char *title, const double *pulse, 
     free(env);
     return f;
 }
+
+void cli_panel_kurtogram(cli_plot *cp, reb_panel *p, const reb_results_table *t, double fs_hz, size_t chosen_row,
+                         double lo_hz, double hi_hz, const char *zlabel, const char *title)
+{
+    if (t->n_columns < 7 || t->n == 0) return;
+    const double *level = t->columns[0].x, *row = t->columns[1].x, *k = t->columns[6].x;
+    const size_t R = (size_t)row[t->n - 1] + 1;
+    size_t last = 0; /* bands of the deepest (binary) row */
+    for (size_t i = 0; i < t->n; i++) last += (size_t)row[i] == R - 1;
+    const size_t C = 3 * last;
+    size_t *start = malloc((R + 1) * sizeof *start);
+    double *g = malloc(R * C * sizeof *g), *xe = malloc((C + 1) * sizeof *xe), *ye = malloc((R + 1) * sizeof *ye),
+           *lv = malloc(R * sizeof *lv);
+    if (!start || !g || !xe || !ye || !lv) {
+        cli_plot_oom(cp);
+        goto out;
+    }
+    /* rows in table order: start[r] = the first band of row r */
+    for (size_t i = 0, r = 0; i < t->n; i++)
+        if (i == 0 || row[i] != row[i - 1]) {
+            start[r] = i;
+            lv[r++] = level[i];
+        }
+    start[R] = t->n;
+    for (size_t r = 0; r < R; r++) {
+        const size_t nb = start[r + 1] - start[r];
+        for (size_t c = 0; c < C; c++) g[r * C + c] = k[start[r] + ((2 * c + 1) * nb) / (2 * C)];
+    }
+    for (size_t c = 0; c <= C; c++) xe[c] = (double)c * 0.5 * fs_hz / (double)C;
+    for (size_t r = 0; r <= R; r++)
+        ye[r] = r == 0 ? lv[0] - 0.25 : r == R ? lv[R - 1] + 0.25 : 0.5 * (lv[r - 1] + lv[r]);
+    cli_plot_labels(cp, p, "Frequency [Hz]", "Level k (band width fs / 2^(k+1))", title);
+    reb_image_opts io = reb_image_opts_default();
+    io.zlabel = zlabel;
+    cli_plot_ck(cp, reb_panel_add_image(p, g, C, R, xe, ye, &io), "figure image");
+    if (chosen_row < R) {
+        const double y0 = ye[chosen_row], y1 = ye[chosen_row + 1];
+        const double x[5] = {lo_hz, hi_hz, hi_hz, lo_hz, lo_hz}, y[5] = {y0, y0, y1, y1, y0};
+        reb_series_opts o = cli_plot_opts("chosen band", 3, REB_STYLE_LINE);
+        o.line_width = 2.5;
+        cli_plot_ck(cp, reb_panel_add_series(p, x, y, 5, &o), "figure series");
+        cli_plot_ck(cp, reb_panel_set_legend(p, REB_LEGEND_TOP_LEFT), "legend");
+    }
+out:
+    free(start);
+    free(g);
+    free(xe);
+    free(ye);
+    free(lv);
+}

@@ -19,6 +19,7 @@
 #include "rebsim/impacts.h"
 #include "rebsim/io.h"
 #include "rebsim/plot.h"
+#include "rebsim/results.h"
 #include "rebsim/pulse.h"
 
 typedef struct {
@@ -146,5 +147,12 @@ void cli_hits_full_scale(cli_plot *cp, reb_figure *f, double full_scale);
  * Returns the figure, or NULL (also when the pulse is shorter than one window: *rc then stays 0). */
 reb_figure *cli_fig_decay(cli_plot *cp, const char *title, const double *pulse, size_t n, double fs_hz,
                           double noise_rms, const char *ylabel, double *decay_s, int *decayed);
+
+/* A kurtogram map (the table "kurtogram" of reb_kurtogram_table: level, row, band, lo_hz, hi_hz,
+ * fc_hz, kurtosis per band) as an image level x frequency on panel p, each row's cells reaching
+ * half way to its neighbours' levels, with the band of row chosen_row from lo_hz to hi_hz outlined;
+ * zlabel names the criterion. */
+void cli_panel_kurtogram(cli_plot *cp, reb_panel *p, const reb_results_table *t, double fs_hz, size_t chosen_row,
+                         double lo_hz, double hi_hz, const char *zlabel, const char *title);
 
 #endif

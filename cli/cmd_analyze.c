@@ -11,6 +11,7 @@
 #include <string.h>
 #include <sys/stat.h>
 
+#include "analyze.h"
 #include "cli.h"
 #include "cli_plot.h"
 #include "rebsim/analysis.h"
@@ -21,15 +22,9 @@
 #include "rebsim/pulse.h"
 #include "rebsim/results.h"
 
-#define CMD "analyze"
-
-enum {
-    O_HELP = 1, O_OUT, O_MARKERS, O_MARKER_ORDER, O_TACHO, O_TACHO_THR, O_TACHO_HYST, O_TACHO_PPR,
-    O_TACHO_FALL, O_SPEED, O_SPEED_UNIT, O_RPM, O_ORDER, O_BEARING, O_FAULT, O_FS, O_VARIABLE,
-    O_CHANNEL, O_IMPACTS, O_PULSE, O_BANDS, O_FLOOR, O_HP, O_LP, O_BAND_HI, O_FORDER, O_SQUARED,
-    O_WINDOW, O_SPC, O_INTERP, O_MAP, O_ANTIALIAS, O_HARMONICS, O_TOL, O_QUIET, O_BRIEF, O_PLOT, O_WELCH,
-    O_FORMAT, O_THREADS, O_FFT_EXACT
-};
+/* The command the messages name: "analyze", or "diagnose" when that command runs this code. */
+static const char *g_cmd = "analyze";
+#define CMD g_cmd
 
 static const cli_opt opts[] = {
     {"help", 0, O_HELP}, {"output", 1, O_OUT}, {"markers", 1, O_MARKERS},
@@ -44,7 +39,8 @@ static const cli_opt opts[] = {
     {"spc", 1, O_SPC}, {"interp", 1, O_INTERP}, {"map", 1, O_MAP}, {"antialias", 1, O_ANTIALIAS},
     {"harmonics", 1, O_HARMONICS}, {"tol", 1, O_TOL}, {"quiet", 0, O_QUIET}, {"brief", 0, O_BRIEF},
     {"plot", 0, O_PLOT}, {"welch", 1, O_WELCH}, {"format", 1, O_FORMAT}, {"threads", 1, O_THREADS},
-    {"fft-exact", 0, O_FFT_EXACT}, {NULL, 0, 0},
+    {"fft-exact", 0, O_FFT_EXACT}, {"band", 1, O_BAND}, {"criterion", 1, O_CRITERION}, {"levels", 1, O_LEVELS},
+    {"min-bw", 1, O_MIN_BW}, {"limits", 1, O_LIMITS}, {"prewhiten", 0, O_PREWHITEN}, {NULL, 0, 0},
 };
 
 /* The pipeline's configuration fields and the options that set them (messages name the option). */
@@ -57,25 +53,11 @@ static const char *const fields[][2] = {
     {"tacho.pulses_per_rev", "--tacho-ppr"}, {"order.samples_per_cycle", "--spc"},
     {"order.antialias_hz", "--antialias"}, {"threads", "--threads"}, {"fs_hz", "--fs"},
     {"input.marker_order", "--marker-order"}, {"input.rpm", "--rpm"}, {"input.marker_array", "--markers"},
-    {"input.tacho", "--tacho"}, {"input.speed_hz", "--speed"},
+    {"input.tacho", "--tacho"}, {"input.speed_hz", "--speed"}, {"band.levels", "--levels"},
+    {"band.min_bw_hz", "--min-bw"}, {"band.f_lo_hz", "--limits"}, {"band.f_hi_hz", "--limits"},
+    {"band.select", "--band"}, {"band", "--band auto"}, {"diagnose.bearing", "the bearing geometry"},
 };
 
-typedef struct {
-    const char *input, *outdir, *markers, *tacho, *speed, *impacts, *pulse, *variable, *bearing, *fault;
-    double rpm, order, fs_hz, marker_order;
-    int quiet, brief, plot, speed_rpm, channel_given;
-    size_t channel;
-    double *bands;
-    size_t n_bands;
-    reb_pipeline_config cfg; /* every analysis option lands here */
-    reb_results_format format;
-    /* from a generate folder */
-    int from_folder, builtin_pulse, folder_pulse;
-    char sig_path[4096], mk_path[4096], sp_path[4096], imp_path[4096];
-    char fp_path[4096], fp_sha[65], fp_variable[256];
-    double fp_fs, fp_start, fp_length;
-    int fp_dc;
-} args;
 
 /* Option values in the order of the enums they parse into (reb_window, reb_order_interp,
  * reb_angle_map; --speed-unit: args.speed_rpm). */
@@ -84,20 +66,27 @@ static const char *const interps[] = {"linear", "cspline", "steffen"};
 static const char *const maps[] = {"linear", "cubic"};
 static const char *const units[] = {"hz", "rpm"};
 
+static void help(void);
+
 /* The defaults of every option are the library's (reb_pipeline_config_default), so the command,
  * its --help and the library cannot disagree. */
-static void set_defaults(args *a)
+void analyze_defaults(args *a, const char *cmd, int diagnose, const cli_opt *table, void (*help_fn)(void))
 {
     memset(a, 0, sizeof *a);
+    a->cmd = cmd;
+    a->diagnose = diagnose;
+    a->opts = table;
+    a->help = help_fn;
     a->rpm = a->order = a->marker_order = NAN;
     a->cfg = reb_pipeline_config_default(1.0);
     a->format = REB_RESULTS_H5;
+    g_cmd = cmd;
 }
 
 static void help(void)
 {
     args d;
-    set_defaults(&d);
+    analyze_defaults(&d, "analyze", 0, opts, help);
     const reb_pipeline_config *c = &d.cfg;
     printf(
         "usage: rebsim analyze SIGNAL [--markers F | --tacho F | --speed F | --rpm R]\n"
@@ -145,6 +134,19 @@ static void help(void)
         "                          table spectrum_welch; a sine on a bin reads its amplitude [off]\n",
         c->tacho.pulses_per_rev, c->fault.lines.harmonics, c->fault.lines.tol_rel, c->envelope.hp_hz,
         c->envelope.bp_hi_hz, c->envelope.lp_hz, c->envelope.order, windows[c->spectrum.window]);
+    printf("band selection and pre-whitening (docs/diagnose.md):\n"
+           "  --band fixed|auto       fixed: --hp .. --band-hi [fixed]; auto: the band the fast kurtogram (the\n"
+           "                          1/3-binary tree of Antoni 2007) chooses on the record; the envelope and the\n"
+           "                          order tracking demodulate it (summary.json: band; table kurtogram)\n"
+           "  --criterion C           --band auto's: envelope = the kurtosis of each band's squared-envelope\n"
+           "                          spectrum up to --lp [default: finds resonances that ring longer than the\n"
+           "                          time between impacts]; kurtosis = Antoni's, of the complex envelope\n"
+           "  --levels N              kurtogram levels, 1..16 [7, or the most the record allows]\n"
+           "  --min-bw HZ             --band auto among bands at least this wide [2 x --lp]\n"
+           "  --limits LO,HI          ... with edges in LO..HI Hz [--lp,fs/2.56]; HI 0 = the Nyquist frequency\n"
+           "  --prewhiten             cepstral pre-whitening (Randall & Sawalhi 2011: x -> IFFT(X / |X|)) of the\n"
+           "                          record before the band selection, the envelope and the order tracking (the\n"
+           "                          spectrum and the mask stay the record's)\n");
     printf(
         "spectral mask (Sec. 3.1.1):\n"
         "  --pulse F               base pulse at the signal's rate [the folder's: built-in, or the file\n"
@@ -278,6 +280,9 @@ static int load_folder(args *a)
         snprintf(dst[i], 4096, "%s/%s", a->input, name ? name : defaults[i]);
     }
     json_t *par = json_object_get(meta, "parameters");
+    copy_str(a->folder_bearing, sizeof a->folder_bearing, json_string_value(json_object_get(par, "bearing")));
+    const char *gk[4] = {"elements", "element_diameter", "pitch_diameter", "contact_angle_deg"};
+    for (int i = 0; i < 4; i++) a->folder_geom[i] = json_number_value(json_object_get(par, gk[i]));
     json_t *ord = json_object_get(par, "order");
     if (isnan(a->order) && !a->bearing && json_is_number(ord)) a->order = json_number_value(ord);
     json_t *pulse = json_object_get(meta, "pulse");
@@ -350,19 +355,20 @@ static int load_pulse(const args *a, double fs, reb_signal *pulse)
 
 /* ---- argument parsing ---- */
 
-static int parse_args(int argc, char **argv, args *a)
+int analyze_parse(int argc, char **argv, args *a)
 {
     cli_parser p;
     int id, k;
     reb_pipeline_config *c = &a->cfg;
+    const cli_opt *opts_ = a->opts;
     cli_parser_init(&p, argc, argv);
-    while ((id = cli_next_opt(&p, CMD, opts)) != 0) {
+    while ((id = cli_next_opt(&p, CMD, opts_)) != 0) {
         if (id < 0) return -1;
         const char *v = p.value;
         double d = 0.0;
         size_t z = 0;
         switch (id) {
-        case O_HELP: help(); return 1;
+        case O_HELP: a->help(); return 1;
         case O_OUT: a->outdir = v; break;
         case O_MARKERS: a->markers = v; break;
         case O_TACHO: a->tacho = v; break;
@@ -378,6 +384,22 @@ static int parse_args(int argc, char **argv, args *a)
         case O_BRIEF: a->brief = 1; break;
         case O_PLOT: a->plot = 1; break;
         case O_FFT_EXACT: c->fft_exact = 1; break;
+        case O_PREWHITEN: c->prewhiten = 1; break;
+        case O_BAND:
+            if (strcmp(v, "auto") == 0) c->band.select = REB_PIPELINE_BAND_KURTOGRAM;
+            else if (strcmp(v, "fixed") == 0) c->band.select = REB_PIPELINE_BAND_FIXED;
+            else {
+                cli_error(CMD, "--band: '%s' is neither fixed nor auto (the kurtogram's)", v);
+                return -1;
+            }
+            a->band_given = 1;
+            break;
+        case O_CRITERION:
+            if (cli_parse_criterion(CMD, v, &c->band.criterion) != 0) return -1;
+            break;
+        case O_LIMITS:
+            if (cli_parse_limits(CMD, v, &c->band.f_lo_hz, &c->band.f_hi_hz) != 0) return -1;
+            break;
         case O_FORMAT:
             if (reb_results_format_parse(v, &a->format) != REB_OK) {
                 cli_error(CMD, "--format: %s", reb_last_error());
@@ -423,8 +445,11 @@ static int parse_args(int argc, char **argv, args *a)
         case O_CHANNEL:
         case O_HARMONICS:
         case O_WELCH:
+        case O_LEVELS:
+        case O_COMB_HARMONICS:
+        case O_SIDEBANDS:
         case O_THREADS: {
-            const cli_opt *o = opts;
+            const cli_opt *o = opts_;
             while (o->name && o->id != id) o++;
             if (cli_parse_size(CMD, o->name, v, &z) != 0) return -1;
             /* range checks are the library's (messages name the option); keep the value intact */
@@ -434,6 +459,9 @@ static int parse_args(int argc, char **argv, args *a)
             else if (id == O_HARMONICS) c->fault.lines.harmonics = u;
             else if (id == O_WELCH) c->spectrum.welch_segment = z;
             else if (id == O_THREADS) c->threads = u;
+            else if (id == O_LEVELS) c->band.levels = u;
+            else if (id == O_COMB_HARMONICS) c->diagnose.cfg.harmonics = u;
+            else if (id == O_SIDEBANDS) c->diagnose.cfg.sidebands = u;
             else {
                 a->channel = z;
                 a->channel_given = 1;
@@ -441,7 +469,7 @@ static int parse_args(int argc, char **argv, args *a)
             break;
         }
         default: {
-            const cli_opt *o = opts;
+            const cli_opt *o = opts_;
             while (o->name && o->id != id) o++;
             if (cli_parse_double(CMD, o->name, v, &d) != 0) return -1;
             switch (id) {
@@ -463,6 +491,13 @@ static int parse_args(int argc, char **argv, args *a)
             case O_BAND_HI: c->envelope.bp_hi_hz = d; break;
             case O_ANTIALIAS: c->order.antialias_hz = d; break;
             case O_TOL: c->fault.lines.tol_rel = d; break;
+            case O_MIN_BW: c->band.min_bw_hz = d; break;
+            case O_ELEMENTS: a->geom_n = d; break;
+            case O_ELEM_D: a->geom_d = d; break;
+            case O_PITCH_D: a->geom_D = d; break;
+            case O_ANGLE: a->geom_angle_deg = d; break;
+            case O_ALPHA: c->diagnose.cfg.alpha = d; break;
+            case O_SLIP: c->diagnose.cfg.tol_rel = d; break;
             case O_FORDER:
                 if (d != floor(d) || d < 1 || d > 16) {
                     cli_error(CMD, "--filter-order: %g is not an integer in 1..16", d);
@@ -476,8 +511,8 @@ static int parse_args(int argc, char **argv, args *a)
         }
     }
     if (p.n_positional != 1) {
-        cli_error(CMD, "one SIGNAL (file or generate folder) expected, got %d (see 'rebsim analyze --help')",
-                  p.n_positional);
+        cli_error(CMD, "one SIGNAL (file or generate folder) expected, got %d (see 'rebsim %s --help')",
+                  p.n_positional, CMD);
         return -1;
     }
     a->input = p.positional[0];
@@ -498,10 +533,11 @@ static int parse_args(int argc, char **argv, args *a)
         cli_error(CMD, "give either --order or --bearing/--fault, not both");
         return -1;
     }
-    if ((a->bearing != NULL) != (a->fault != NULL)) {
+    if (!a->diagnose && (a->bearing != NULL) != (a->fault != NULL)) {
         cli_error(CMD, "--bearing and --fault go together");
         return -1;
     }
+    if (a->diagnose && diagnose_check_args(a) != 0) return -1;
     if (!isnan(a->order) && !(a->order > 0.0)) {
         cli_error(CMD, "--order must be > 0 (got %g)", a->order);
         return -1;
@@ -543,6 +579,16 @@ static int draw(const args *a, reb_outset *set, const reb_pipeline *p, const cha
     const reb_results_table *es = reb_pipeline_table_find(p, NULL, "envelope_spectrum");
     int prc = 0;
     cli_plot cp;
+    if (a->diagnose) {
+        if (cli_plot_open(&cp, CMD, set, &prc) != 0) return -1;
+        char dsafe[300], dtail[400];
+        cli_plot_text(dsafe, sizeof dsafe, sig_path);
+        snprintf(dtail, sizeof dtail, "rebsim diagnose %.300s", dsafe);
+        cli_plot_set_footer(&cp, a->builtin_pulse && !a->pulse, "file", NULL, dtail);
+        diagnose_draw(a, &cp, p);
+        cli_plot_close(&cp);
+        return prc ? -1 : 0;
+    }
     if (!sp || !ev || !es || cli_plot_open(&cp, CMD, set, &prc) != 0) return -1;
     char safe[300], tail[400], yl_db[64], yl_amp[64], yl_env[64], lab[160];
     cli_plot_text(safe, sizeof safe, sig_path);
@@ -614,7 +660,7 @@ static int draw(const args *a, reb_outset *set, const reb_pipeline *p, const cha
     return prc ? -1 : 0;
 }
 
-static int run(args *a)
+int analyze_run(args *a)
 {
     int status = REB_EXIT_FAIL, rc;
     reb_signal sig = {0}, speed = {0}, mkarr = {0}, tacho = {0}, pulse = {0}, aux = {0};
@@ -623,7 +669,7 @@ static int run(args *a)
     reb_outset *set = NULL;
     reb_results *res = NULL;
     reb_pipeline *pl = NULL;
-    char *summary = NULL, *input_json = NULL;
+    char *summary = NULL, *input_json = NULL, *line = NULL;
     json_t *jin = json_object();
 
     if (is_dir(a->input) && load_folder(a) != 0) goto done;
@@ -656,7 +702,8 @@ static int run(args *a)
     reb_pipeline_config *c = &a->cfg;
     c->fs_hz = fs;
     c->fault.order = a->order;
-    if (a->bearing) {
+    if (a->diagnose && diagnose_prepare(a) != 0) goto done;
+    if (a->bearing && !a->diagnose) {
         const reb_bearing_entry *e = NULL;
         if ((rc = reb_bearing_lookup(a->bearing, &e)) != REB_OK || (rc = reb_fault_kind_parse(a->fault, &c->fault.kind)) != REB_OK) {
             cli_lib_error(CMD, "bearing", rc);
@@ -721,6 +768,11 @@ static int run(args *a)
         in.tacho = tacho.x;
     }
     const int have_speed = speed_path || mk_path || a->tacho || !isnan(rpm);
+    if (!have_speed && a->diagnose) {
+        cli_error(CMD, "the fault frequencies need the shaft speed: give --rpm, --tacho, --markers or --speed (a "
+                       "CWRU .mat file with --variable X<n>_DE_time reads its X<n>RPM)");
+        goto done;
+    }
     if (!have_speed && (!isnan(a->order) || a->bearing)) {
         cli_error(CMD, "%s needs speed information to give a fault frequency: add --markers, --tacho, --speed or --rpm",
                   a->bearing ? "--bearing/--fault" : "--order");
@@ -763,7 +815,14 @@ static int run(args *a)
         goto done;
     }
     const reb_pipeline_report *R = reb_pipeline_report_get(pl);
-    for (size_t i = 0; i < R->n_notes; i++) fprintf(stderr, "rebsim %s: note: %s\n", CMD, R->notes[i]);
+    /* diagnose: the notes (what the analysis skipped) are in summary.json; the verdict is the line */
+    for (size_t i = 0; i < R->n_notes && !a->diagnose; i++) fprintf(stderr, "rebsim %s: note: %s\n", CMD, R->notes[i]);
+    if (a->bearing_name[0]) json_object_set_new(jin, "bearing", json_string(a->bearing_name));
+    /* diagnose: the verdict is the library's (summary.json "diagnosis"); its human line too */
+    if (a->diagnose) {
+        if (diagnose_line(pl, &line) != 0) goto done;
+        json_object_set_new(jin, "verdict_line", json_string(line));
+    }
     if (!(input_json = json_dumps(jin, 0)) || (rc = reb_pipeline_summary_json(pl, input_json, &summary)) != REB_OK) {
         cli_error(CMD, "out of memory");
         goto done;
@@ -781,7 +840,8 @@ static int run(args *a)
         cli_lib_error(CMD, "output", rc);
         goto done;
     }
-    if (!a->quiet)
+    if (!a->quiet && line) printf("%s\n", line);
+    else if (!a->quiet)
         printf("rebsim analyze: %zu samples at %g Hz analysed; results in %s/ (%s, summary.json)\n", n, fs, a->outdir,
                a->format == REB_RESULTS_CSV ? "CSV files" : a->format == REB_RESULTS_NPY ? "NPY files" :
                a->format == REB_RESULTS_MAT ? "results.mat" : "results.h5");
@@ -789,6 +849,7 @@ static int run(args *a)
 done:
     reb_free(summary);
     free(input_json);
+    free(line);
     json_decref(jin);
     reb_pipeline_destroy(pl);
     reb_results_destroy(res);
@@ -803,16 +864,18 @@ done:
     return status;
 }
 
+void analyze_free(args *a)
+{
+    free(a->bands);
+    a->bands = NULL;
+}
+
 int cmd_analyze(int argc, char **argv)
 {
     args a;
-    set_defaults(&a);
-    int r = parse_args(argc, argv, &a);
-    if (r != 0) {
-        free(a.bands);
-        return r > 0 ? REB_EXIT_OK : REB_EXIT_USAGE;
-    }
-    int status = run(&a);
-    free(a.bands);
+    analyze_defaults(&a, "analyze", 0, opts, help);
+    int r = analyze_parse(argc, argv, &a);
+    int status = r > 0 ? REB_EXIT_OK : r < 0 ? REB_EXIT_USAGE : analyze_run(&a);
+    analyze_free(&a);
     return status;
 }

@@ -171,32 +171,10 @@ static int parse(int argc, char **argv, args *a)
     return 0;
 }
 
-/* The chosen band outlined on the map: a closed rectangle through its corners. */
-static void outline(cli_plot *cp, reb_panel *p, double x0, double x1, double y0, double y1)
-{
-    const double x[5] = {x0, x1, x1, x0, x0}, y[5] = {y0, y0, y1, y1, y0};
-    reb_series_opts o = cli_plot_opts("chosen band", 3, REB_STYLE_LINE);
-    o.line_width = 2.5;
-    cli_plot_ck(cp, reb_panel_add_series(p, x, y, 5, &o), "figure series");
-}
-
 static void draw(cli_plot *cp, const reb_kurtogram *k, const reb_kurtogram_band *b, const double *sk, size_t nsk,
                  double sk_df, const args *a, double fs)
 {
     const reb_kurtogram_config *kc = reb_kurtogram_config_get(k);
-    const size_t R = reb_kurtogram_rows(k), C = reb_kurtogram_grid_cols(k);
-    double *g = malloc(R * C * sizeof *g), *xe = malloc((C + 1) * sizeof *xe), *ye = malloc((R + 1) * sizeof *ye);
-    if (!g || !xe || !ye) {
-        cli_plot_oom(cp);
-        goto out;
-    }
-    reb_kurtogram_grid(k, g);
-    for (size_t c = 0; c <= C; c++) xe[c] = (double)c * 0.5 * fs / (double)C;
-    /* each row's cell reaches half way to its neighbours' levels (0.25 beyond the ends) */
-    for (size_t r = 0; r <= R; r++)
-        ye[r] = r == 0   ? reb_kurtogram_row_level(k, 0) - 0.25
-                : r == R ? reb_kurtogram_row_level(k, R - 1) + 0.25
-                         : 0.5 * (reb_kurtogram_row_level(k, r - 1) + reb_kurtogram_row_level(k, r));
     char title[300], ptitle[200], safe[200];
     cli_plot_text(safe, sizeof safe, a->input);
     snprintf(title, sizeof title, "Fast kurtogram of %.150s%s%s", safe, a->prewhiten ? " (pre-whitened)" : "",
@@ -204,16 +182,14 @@ static void draw(cli_plot *cp, const reb_kurtogram *k, const reb_kurtogram_band 
     snprintf(ptitle, sizeof ptitle, "chosen: %.0f..%.0f Hz, level %.2f, kurtosis %.3g (of bands >= %g Hz wide in %g..%g Hz)",
              b->lo_hz, b->hi_hz, b->level, b->kurtosis, kc->min_bw_hz, kc->f_lo_hz, kc->f_hi_hz > 0 ? kc->f_hi_hz : 0.5 * fs);
     reb_figure *f = cli_plot_figure(cp, sk ? 2 : 1, sk ? 1100 : 700, title);
-    if (!f) goto out;
-    reb_panel *p = reb_figure_panel(f, 0);
-    cli_plot_labels(cp, p, "Frequency [Hz]", "Level k (band width fs / 2^(k+1))", ptitle);
-    reb_image_opts io = reb_image_opts_default();
-    io.zlabel = a->criterion == REB_KURTOGRAM_KURTOSIS ? "Kurtosis of the complex envelope [1]"
-                                                       : "Kurtosis of the squared-envelope spectrum [1]";
-    cli_plot_ck(cp, reb_panel_add_image(p, g, C, R, xe, ye, &io), "figure image");
-    size_t row = b->row;
-    outline(cp, p, b->lo_hz, b->hi_hz, ye[row], ye[row + 1]);
-    cli_plot_ck(cp, reb_panel_set_legend(p, REB_LEGEND_TOP_LEFT), "legend");
+    if (!f) return;
+    reb_results_table t;
+    reb_results_column cols[REB_KURTOGRAM_TABLE_COLUMNS];
+    reb_kurtogram_table(k, &t, cols);
+    cli_panel_kurtogram(cp, reb_figure_panel(f, 0), &t, fs, b->row, b->lo_hz, b->hi_hz,
+                        a->criterion == REB_KURTOGRAM_KURTOSIS ? "Kurtosis of the complex envelope [1]"
+                                                               : "Kurtosis of the squared-envelope spectrum [1]",
+                        ptitle);
     if (sk) {
         reb_panel *q = reb_figure_panel(f, 1);
         char st[120];
@@ -224,10 +200,6 @@ static void draw(cli_plot *cp, const reb_kurtogram *k, const reb_kurtogram_band 
         cli_plot_ck(cp, reb_panel_add_vline(q, b->hi_hz, NULL, 3), "figure line");
     }
     cli_plot_save(cp, f, "plot_kurtogram");
-out:
-    free(g);
-    free(xe);
-    free(ye);
 }
 
 static json_t *jnum(double v) { return isfinite(v) ? json_real(v) : json_null(); }

@@ -20,6 +20,7 @@ static const command commands[] = {
     {"paper", cmd_paper, "reproduce the paper's case study: every figure and a report"},
     {"dataset", cmd_dataset, "labelled datasets at scale: threads, MPI, HDF5, resumable"},
     {"kurtogram", cmd_kurtogram, "fast kurtogram: the most impulsive band of a signal (Antoni 2007)"},
+    {"diagnose", cmd_diagnose, "which bearing fault a record shows: class scores and a verdict"},
     {"evaluate", cmd_evaluate, "Monte-Carlo detection curves (Pd, Pfa, ROC) of methods on the model"},
     {NULL, NULL, NULL},
 };

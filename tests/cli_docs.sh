@@ -13,7 +13,7 @@ readme="$SRC/README.md"
 grep -q -- '`-o DIR` is also `--output DIR` in every command' "$readme" || bad "README lacks the -o/--output note"
 awk '/^### Figures of every command/{on=1;next} /^##/{on=0} on' "$readme" > "$tmp/figures.md"
 
-for cmd in generate analyze pulse bearing paper dataset; do
+for cmd in generate analyze pulse bearing paper dataset kurtogram diagnose evaluate; do
   awk -v h="### rebsim $cmd" '$0 == h {on=1; next} /^##/ {on=0} on' "$readme" > "$tmp/section.md"
   [ -s "$tmp/section.md" ] || { bad "README has no section '### rebsim $cmd'"; continue; }
   "$cli" "$cmd" --help > "$tmp/help" 2>&1 || bad "rebsim $cmd --help failed"
