@@ -111,6 +111,10 @@ grep -q "missing.json" "$tmp/e" || bad "missing spec: $(cat "$tmp/e")"
 grep -q -- "--threads" "$tmp/e" || bad "--threads 0: $(cat "$tmp/e")"
 [ -e "$tmp/bad" ] && bad "a refused run left its folder"
 
+# the example spec (docs/diagnose.md, section 5) stays valid: 7 x 2 grid points x 20 x 2 examples
+"$cli" evaluate "$(dirname "$0")/../examples/evaluate_outer.json" --check >"$tmp/o" 2>"$tmp/e" || bad "example spec: $(cat "$tmp/e")"
+grep -q '20 repetitions x 14 grid points x 2 (faulty, healthy) = 560 examples, 5 pipeline' "$tmp/o" || bad "example spec: $(cat "$tmp/o")"
+
 "$cli" evaluate --help >"$tmp/o" || bad "--help"
 for o in output threads resume format no-plot quiet check; do grep -q -- "--$o" "$tmp/o" || bad "help lacks --$o"; done
 exit $fail
