@@ -87,12 +87,6 @@ void cli_parser_init(cli_parser *p, int argc, char **argv);
  * collected in p->positional. "-o" is accepted as an alias of "--output", "-h" of "--help". */
 int cli_next_opt(cli_parser *p, const char *cmd, const cli_opt *opts);
 
-/* The program's argv (set by main). */
-extern char **cli_main_argv;
-/* When the arrays a command will read through malloc take about `bytes`, and that is large (16 MiB
- * or more), restart the program once with glibc's malloc on transparent huge pages (see
- * cli_util.c); returns only when it does not restart. */
-void cli_restart_with_huge_pages(size_t bytes);
 
 /* ---- the analysis pipeline's output (cli_results.c) ---- */
 

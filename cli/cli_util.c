@@ -250,29 +250,3 @@ int cli_next_opt(cli_parser *p, const char *cmd, const cli_opt *opts)
     }
     return 0;
 }
-
-/* Large records come through malloc (the io readers). On a machine where the first write to fresh
- * memory is expensive (the project VM: 4-7 ms per MiB of 4 KiB pages), glibc's malloc backed by
- * transparent huge pages - the tunable glibc.malloc.hugetlb=1, which glibc reads only at start-up -
- * cuts the system time of a 10-min analysis from 5.0 to 2.1 s (measured, docs/analysis.md): the
- * program restarts itself once with the tunable set, when the arrays to read are large enough to
- * repay the second start (some 50 ms). Nothing else changes (the same results; the memory is
- * returned as before). REB_NO_HUGETLB=1 turns this off (debuggers, valgrind). */
-void cli_restart_with_huge_pages(size_t bytes)
-{
-#if defined(__linux__) && defined(__GLIBC__)
-    if (bytes < ((size_t)16 << 20) || !cli_main_argv || getenv("REB_NO_HUGETLB")) return;
-    const char *t = getenv("GLIBC_TUNABLES");
-    if (t && strstr(t, "glibc.malloc.hugetlb")) return;
-    char buf[2048];
-    int k = snprintf(buf, sizeof buf, "%s%sglibc.malloc.hugetlb=1", t ? t : "", t && *t ? ":" : "");
-    if (k < 0 || (size_t)k >= sizeof buf || setenv("GLIBC_TUNABLES", buf, 1) != 0) return;
-    fflush(NULL);
-    execv("/proc/self/exe", cli_main_argv);
-    /* not restarted (no /proc): go on as it is, with the environment as it was */
-    if (t) setenv("GLIBC_TUNABLES", t, 1);
-    else unsetenv("GLIBC_TUNABLES");
-#else
-    (void)bytes;
-#endif
-}

@@ -618,16 +618,6 @@ static int run(args *a)
 
     if (is_dir(a->input) && load_folder(a) != 0) goto done;
     const char *sig_path = a->from_folder ? a->sig_path : a->input;
-    {
-        /* the arrays to read as doubles, from the files' sizes (float32 WAV: twice, CSV less) */
-        const char *paths[4] = {sig_path, a->from_folder ? a->mk_path : a->markers, a->speed ? a->speed : a->from_folder ? a->sp_path : NULL, a->tacho};
-        size_t bytes = 0;
-        for (int i = 0; i < 4; i++) {
-            struct stat st;
-            if (paths[i] && stat(paths[i], &st) == 0 && st.st_size > 0) bytes += 2 * (size_t)st.st_size;
-        }
-        cli_restart_with_huge_pages(bytes);
-    }
     reb_read_options ro = reb_read_options_default();
     ro.fs_hz = a->fs_hz;
     ro.variable = a->variable;

@@ -24,7 +24,6 @@ static const command commands[] = {
     {NULL, NULL, NULL},
 };
 
-char **cli_main_argv;
 
 static void usage(FILE *f)
 {
@@ -49,7 +48,6 @@ int main(int argc, char **argv)
         printf("rebsim %s\n", reb_version());
         return REB_EXIT_OK;
     }
-    cli_main_argv = argv;
     for (const command *c = commands; c->name; c++)
         if (strcmp(argv[1], c->name) == 0) return c->run(argc - 1, argv + 1);
     cli_error(NULL, "unknown command '%s' (see 'rebsim --help')", argv[1]);

@@ -155,16 +155,10 @@ fi
 for f in spectrum envelope envelope_spectrum order_spectrum_shaft order_signal_bearing; do
     cmp -s "$tmp/t1/$f.csv" "$tmp/a1/$f.csv" || bad "--threads 1 and the default differ in $f.csv"
 done
-# 30 s (40 MB of arrays): the program restarts itself with malloc on huge pages (cli_util.c);
-# without the restart (REB_NO_HUGETLB=1) the same files
+# 30 s (40 MB of arrays: the readers' blocks on huge pages, src/core/bigmem.c): the CSV run, and
+# the results do not depend on the thread count
 "$cli" generate --duration 30 -o "$tmp/g30" --quiet 2>/dev/null || bad "generate 30 s"
 "$cli" analyze "$tmp/g30" --format csv --brief -o "$tmp/h1" --quiet 2>"$tmp/e" || bad "30 s exit: $(cat "$tmp/e")"
-REB_NO_HUGETLB=1 "$cli" analyze "$tmp/g30" --format csv --brief -o "$tmp/h2" --quiet 2>/dev/null || bad "REB_NO_HUGETLB exit"
-for f in spectrum envelope_spectrum order_spectrum_shaft markers_bearing summary; do
-    e=csv
-    [ $f = summary ] && e=json
-    cmp -s "$tmp/h1/$f.$e" "$tmp/h2/$f.$e" || bad "REB_NO_HUGETLB=1 changes $f.$e"
-done
 # the whole results.h5 (no timestamps, tables in a fixed order) is the same bytes at 1 and 2 threads
 "$cli" analyze "$tmp/g30" --threads 1 -o "$tmp/h3" --quiet 2>/dev/null || bad "30 s --threads 1 exit"
 "$cli" analyze "$tmp/g30" --threads 2 -o "$tmp/h4" --quiet 2>/dev/null || bad "30 s --threads 2 exit"

@@ -285,7 +285,7 @@ int reb__resampler_create(reb_resampler **out, const reb_resample_config *cfg, s
             goto fail;
         }
         rc = REB_ENOMEM;
-        if (!(r->work = reb__malloc_array(n, sizeof *r->work))) goto fail;
+        if (!(r->work = reb__big_malloc_array(n, sizeof *r->work))) goto fail;
     }
     *out = r;
     return REB_OK;

@@ -523,10 +523,10 @@ static int reb__step_tacholess(reb_pipeline *p, const reb_pipeline_input *in, do
     if (!(tc.order > 0.0))
         return reb__error(REB_EINVAL, "input.tacholess: the order of the tracked component is not given and there "
                           "is no fault order");
-    double *x = (double *)in->x, *own = NULL, *v = reb__malloc_array(in->n, sizeof *v);
+    double *x = (double *)in->x, *own = NULL, *v = reb__big_malloc_array(in->n, sizeof *v);
     if (!v) return REB_ENOMEM;
     if (!x) { /* float32 signal: the estimator reads doubles */
-        if (!(own = reb__malloc_array(in->n, sizeof *own))) return free(v), REB_ENOMEM;
+        if (!(own = reb__big_malloc_array(in->n, sizeof *own))) return free(v), REB_ENOMEM;
         for (size_t i = 0; i < in->n; i++) own[i] = (double)in->x_f32[i];
         x = own;
     }
@@ -620,7 +620,7 @@ static int reb__step_markers(reb_pipeline *p, const reb_pipeline_input *in)
         if (in->speed_hz) {
             c.rc = reb_recon_config_default(fs, orders[s]);
             c.wave = NULL;
-            if ((p->cfg.arrays & REB_PIPELINE_MARKER_WAVE) && !(c.wave = reb__malloc_array(in->n, sizeof *c.wave)))
+            if ((p->cfg.arrays & REB_PIPELINE_MARKER_WAVE) && !(c.wave = reb__big_malloc_array(in->n, sizeof *c.wave)))
                 return REB_ENOMEM;
             rc = reb__mk_recon_once(&c, speed_sum, &p->mk[2 + s], &p->mk_n[2 + s]);
             if (rc == REB_OK && c.wave) {

@@ -13,6 +13,19 @@
 
 #define REB__HUGE ((size_t)2 << 20)
 
+/* Huge pages and population, advised on [p, p + bytes); both are hints (refusals ignored). */
+static void reb__big_advise(void *p, size_t bytes)
+{
+#if defined(MADV_HUGEPAGE)
+    (void)madvise(p, bytes, MADV_HUGEPAGE);
+#endif
+#if defined(MADV_POPULATE_WRITE)
+    (void)madvise(p, bytes, MADV_POPULATE_WRITE);
+#endif
+    (void)p;
+    (void)bytes;
+}
+
 /* The mapping's start and length, stored just below the aligned block. */
 typedef struct {
     void *base;
@@ -33,12 +46,7 @@ void *reb__big_alloc(size_t bytes)
     }
     uintptr_t a = ((uintptr_t)base + sizeof(reb__big_head) + REB__HUGE - 1) & ~(uintptr_t)(REB__HUGE - 1);
     char *p = (char *)base + (a - (uintptr_t)base);
-#if defined(MADV_HUGEPAGE)
-    (void)madvise(p, bytes, MADV_HUGEPAGE);
-#endif
-#if defined(MADV_POPULATE_WRITE)
-    (void)madvise(p, bytes, MADV_POPULATE_WRITE);
-#endif
+    reb__big_advise(p, bytes);
     reb__big_head h = {base, len};
     memcpy(p - sizeof h, &h, sizeof h);
     return p;
@@ -50,4 +58,17 @@ void reb__big_free(void *p)
     reb__big_head h;
     memcpy(&h, (char *)p - sizeof h, sizeof h);
     munmap(h.base, h.len);
+}
+
+void *reb__big_malloc_array(size_t n, size_t size)
+{
+    char *p = reb__malloc_array(n, size);
+    const size_t bytes = n * size; /* no overflow: reb__malloc_array checked */
+    if (p && bytes >= ((size_t)16 << 20)) {
+        /* the 2 MiB-aligned interior of the block (malloc's own header and the edges keep 4 KiB pages) */
+        uintptr_t a = ((uintptr_t)p + REB__HUGE - 1) & ~(uintptr_t)(REB__HUGE - 1);
+        uintptr_t e = ((uintptr_t)p + bytes) & ~(uintptr_t)(REB__HUGE - 1);
+        if (e > a) reb__big_advise(p + (a - (uintptr_t)p), (size_t)(e - a));
+    }
+    return p;
 }

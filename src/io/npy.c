@@ -7,6 +7,7 @@
 #include <string.h>
 #include <sys/stat.h>
 
+#include "core/bigmem.h"
 #include "core/error_internal.h"
 #include "io/io_internal.h"
 
@@ -150,7 +151,7 @@ int reb__read_npy(const char *path, const reb_read_options *opt, double **x, siz
         goto done;
     }
     const size_t bytes = nch * total * hd.size;
-    if (!(raw = reb__malloc_array(bytes, 1))) {
+    if (!(raw = reb__big_malloc_array(bytes, 1))) {
         rc = REB_ENOMEM;
         goto done;
     }

@@ -11,6 +11,7 @@
 
 #include <sndfile.h>
 
+#include "core/bigmem.h"
 #include "core/error_internal.h"
 #include "io/io_internal.h"
 
@@ -106,7 +107,7 @@ int reb__region(const char *path, const reb_read_options *opt, double file_fs, s
 {
     int rc = reb__resolve_fs(path, file_fs, opt->fs_hz, fs_hz);
     if (rc == REB_OK) rc = reb__cut_range(path, opt, *fs_hz, total, i0, count);
-    if (rc == REB_OK && !(*y = reb__malloc_array(*count, sizeof **y))) rc = REB_ENOMEM;
+    if (rc == REB_OK && !(*y = reb__big_malloc_array(*count, sizeof **y))) rc = REB_ENOMEM;
     return rc;
 }
 

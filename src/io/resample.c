@@ -9,6 +9,7 @@
 
 #include <samplerate.h>
 
+#include "core/bigmem.h"
 #include "core/error_internal.h"
 #include "io/io_internal.h"
 
@@ -32,7 +33,7 @@ int reb_resample(const double *x, size_t n, double fs_in_hz, double fs_out_hz, d
     if (target_d > (double)(SIZE_MAX / sizeof(double)))
         return reb__error(REB_ENOMEM, "resampling %zu samples by %g: output too large", n, ratio);
     const size_t target = (size_t)target_d;
-    double *out = reb__malloc_array(target, sizeof *out);
+    double *out = reb__big_malloc_array(target, sizeof *out);
     if (!out) return REB_ENOMEM;
     if (fs_in_hz == fs_out_hz) {
         memcpy(out, x, n * sizeof *x);
