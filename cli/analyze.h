@@ -11,6 +11,7 @@
 
 #include "cli.h"
 #include "cli_plot.h"
+#include "cli_runup.h"
 #include "rebsim/analysis.h"
 #include "rebsim/bearing.h"
 #include "rebsim/results.h"
@@ -22,7 +23,7 @@ enum {
     O_TACHO_FALL, O_SPEED, O_SPEED_UNIT, O_RPM, O_ORDER, O_BEARING, O_FAULT, O_FS, O_VARIABLE,
     O_CHANNEL, O_IMPACTS, O_PULSE, O_BANDS, O_FLOOR, O_HP, O_LP, O_BAND_HI, O_FORDER, O_SQUARED,
     O_WINDOW, O_SPC, O_INTERP, O_MAP, O_ANTIALIAS, O_HARMONICS, O_TOL, O_QUIET, O_BRIEF, O_PLOT, O_WELCH,
-    O_FORMAT, O_THREADS, O_FFT_EXACT,
+    O_FORMAT, O_THREADS, O_FFT_EXACT, O_VIBRATION, O_TRACK_ORDER,
     /* band selection and pre-whitening (analyze and diagnose) */
     O_BAND, O_CRITERION, O_LEVELS, O_MIN_BW, O_LIMITS, O_PREWHITEN,
     /* diagnose */
@@ -35,8 +36,9 @@ typedef struct {
     const cli_opt *opts;     /* the command's option table */
     void (*help)(void);
     const char *input, *outdir, *markers, *tacho, *speed, *impacts, *pulse, *variable, *bearing, *fault;
-    double rpm, order, fs_hz, marker_order;
-    int quiet, brief, plot, speed_rpm, channel_given;
+    double rpm, order, fs_hz, marker_order, track_order;
+    int quiet, brief, plot, speed_rpm, channel_given, vibration;
+    cli_tacholess tl;        /* --speed-from-vibration and its options (analyze) */
     size_t channel;
     double *bands;
     size_t n_bands;
@@ -51,8 +53,8 @@ typedef struct {
     char fp_path[4096], fp_sha[65], fp_variable[256];
     double fp_fs, fp_start, fp_length;
     int fp_dc;
-    char folder_bearing[128];  /* the folder's catalogue bearing, or "" */
-    double folder_geom[4];     /* the folder's geometry (n, d, D, angle in degrees); n 0 = none */
+    char folder_bearing[128];  /* the folder's catalogue bearing, or "" (cli_folder.bearing) */
+    double folder_geom[4];     /* the folder's geometry (cli_folder.geometry); n 0 = none */
     /* the bearing of the diagnosis, once resolved */
     char bearing_name[160];
 } args;

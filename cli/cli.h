@@ -24,6 +24,8 @@ int cmd_paper(int argc, char **argv);
 int cmd_kurtogram(int argc, char **argv);
 int cmd_evaluate(int argc, char **argv);
 int cmd_diagnose(int argc, char **argv);
+int cmd_speed(int argc, char **argv);
+int cmd_map(int argc, char **argv);
 
 /* Print "rebsim <cmd>: error: <message>" on one line to stderr. */
 void cli_error(const char *cmd, const char *fmt, ...)
@@ -39,6 +41,29 @@ int cli_lib_error(const char *cmd, const char *what, int code);
  * (channel 0); reads channel 1 to find out. 0 when mono or not audio, else -1 (printed, naming
  * --channel). */
 int cli_check_mono(const char *cmd, const char *path, const reb_read_options *o);
+
+/* What a folder written by `rebsim generate` holds, read from its meta.json. */
+typedef struct {
+    char signal[4096], marker[4096], speed[4096], impacts[4096]; /* the files' paths */
+    double order;           /* parameters.order, NaN when absent */
+    char fault[16];         /* parameters.fault ("outer", ...), "" when none */
+    char bearing[128];      /* parameters.bearing (a catalogue name), "" when none */
+    double geometry[4];     /* parameters.elements, element_diameter, pitch_diameter,
+                               contact_angle_deg; 0 when absent */
+    int builtin_pulse;      /* the base pulse was the built-in SYNTHETIC one */
+    int file_pulse;         /* generate --pulse FILE: the file as the generator read it */
+    char pulse_path[4096], pulse_sha[65], pulse_variable[256];
+    double pulse_fs, pulse_start, pulse_length;
+    int pulse_dc;
+} cli_folder;
+
+/* Read dir/meta.json into f. 0, or -1 ("DIR: not a generate folder (...)" printed). */
+int cli_folder_load(const char *cmd, const char *dir, cli_folder *f);
+
+/* The usual name of a fault kind's characteristic frequency, for lines on spectra and maps:
+ * "outer" -> "BPFO", "inner" -> "BPFI", "ball" -> "BSF", "ball2" -> "2xBSF", "cage" -> "FTF";
+ * otherwise (also NULL) other. */
+const char *cli_fault_line_name(const char *kind, const char *other);
 
 /* Strict number parsing: the whole string must be a finite number. 0 on success, -1 on error
  * (message printed, naming the option). */
@@ -96,12 +121,6 @@ void cli_parser_init(cli_parser *p, int argc, char **argv);
  * collected in p->positional. "-o" is accepted as an alias of "--output", "-h" of "--help". */
 int cli_next_opt(cli_parser *p, const char *cmd, const cli_opt *opts);
 
-/* The program's argv (set by main). */
-extern char **cli_main_argv;
-/* When the arrays a command will read through malloc take about `bytes`, and that is large (16 MiB
- * or more), restart the program once with glibc's malloc on transparent huge pages (see
- * cli_util.c); returns only when it does not restart. */
-void cli_restart_with_huge_pages(size_t bytes);
 
 /* ---- the analysis pipeline's output (cli_results.c) ---- */
 

@@ -16,6 +16,8 @@ static const command commands[] = {
     {"generate", cmd_generate, "make a hybrid bearing-fault signal with ground truth (Sec. 2)"},
     {"bearing", cmd_bearing, "print characteristic orders and frequencies of a bearing"},
     {"analyze", cmd_analyze, "spectrum, envelope, markers, order tracking of a signal (Sec. 3)"},
+    {"speed", cmd_speed, "shaft speed from the vibration itself (tacholess), markers, error"},
+    {"map", cmd_map, "spectrogram, rpm-frequency and rpm-order maps, order tracks (run-ups)"},
     {"pulse", cmd_pulse, "select, inspect and trim a base pulse from hammer hits (Sec. 2.2)"},
     {"paper", cmd_paper, "reproduce the paper's case study: every figure and a report"},
     {"dataset", cmd_dataset, "labelled datasets at scale: threads, MPI, HDF5, resumable"},
@@ -25,7 +27,6 @@ static const command commands[] = {
     {NULL, NULL, NULL},
 };
 
-char **cli_main_argv;
 
 static void usage(FILE *f)
 {
@@ -50,7 +51,6 @@ int main(int argc, char **argv)
         printf("rebsim %s\n", reb_version());
         return REB_EXIT_OK;
     }
-    cli_main_argv = argv;
     for (const command *c = commands; c->name; c++)
         if (strcmp(argv[1], c->name) == 0) return c->run(argc - 1, argv + 1);
     cli_error(NULL, "unknown command '%s' (see 'rebsim --help')", argv[1]);

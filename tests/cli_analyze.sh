@@ -155,16 +155,10 @@ fi
 for f in spectrum envelope envelope_spectrum order_spectrum_shaft order_signal_bearing; do
     cmp -s "$tmp/t1/$f.csv" "$tmp/a1/$f.csv" || bad "--threads 1 and the default differ in $f.csv"
 done
-# 30 s (40 MB of arrays): the program restarts itself with malloc on huge pages (cli_util.c);
-# without the restart (REB_NO_HUGETLB=1) the same files
+# 30 s (40 MB of arrays: the readers' blocks on huge pages, src/core/bigmem.c): the CSV run, and
+# the results do not depend on the thread count
 "$cli" generate --duration 30 -o "$tmp/g30" --quiet 2>/dev/null || bad "generate 30 s"
 "$cli" analyze "$tmp/g30" --format csv --brief -o "$tmp/h1" --quiet 2>"$tmp/e" || bad "30 s exit: $(cat "$tmp/e")"
-REB_NO_HUGETLB=1 "$cli" analyze "$tmp/g30" --format csv --brief -o "$tmp/h2" --quiet 2>/dev/null || bad "REB_NO_HUGETLB exit"
-for f in spectrum envelope_spectrum order_spectrum_shaft markers_bearing summary; do
-    e=csv
-    [ $f = summary ] && e=json
-    cmp -s "$tmp/h1/$f.$e" "$tmp/h2/$f.$e" || bad "REB_NO_HUGETLB=1 changes $f.$e"
-done
 # the whole results.h5 (no timestamps, tables in a fixed order) is the same bytes at 1 and 2 threads
 "$cli" analyze "$tmp/g30" --threads 1 -o "$tmp/h3" --quiet 2>/dev/null || bad "30 s --threads 1 exit"
 "$cli" analyze "$tmp/g30" --threads 2 -o "$tmp/h4" --quiet 2>/dev/null || bad "30 s --threads 2 exit"
@@ -209,6 +203,18 @@ for o in markers marker-order tacho tacho-threshold tacho-hysteresis tacho-ppr t
     format threads fft-exact; do
     grep -q -- "--$o" "$tmp/o" || bad "help lacks --$o"
 done
+
+# 7b. the speed from the vibration (issue 13): no tacho, the folder's speed.wav as the truth only
+"$cli" analyze "$tmp/gen" --speed-from-vibration --rpm-range 500,1500 --brief -o "$tmp/tl" >"$tmp/o" 2>"$tmp/e" \
+    || bad "--speed-from-vibration exit: $(cat "$tmp/e")"
+S="$tmp/tl/summary.json"
+pycheck "$S" 'sorted(s["marker_sets"]) == ["vibration_bearing", "vibration_shaft"] and s["mean_shaft_source"] == "vibration"' \
+    || bad "--speed-from-vibration: marker sets $(grep -o '"vibration[a-z_]*"' "$S" | sort -u | tr '\n' ' ')"
+pycheck "$S" 's["tacholess"]["rms_error_pct"] < 1.0 and s["tacholess"]["order"] == 4.88' \
+    || bad "--speed-from-vibration: not within 1 % RMS of the true speed"
+pycheck "$S" 'all(abs(s["marker_sets"][k]["fault_orders"][0]["peak_order"] - 4.88) <= s["marker_sets"][k]["order_bin"] for k in ("vibration_shaft", "vibration_bearing"))' \
+    || bad "--speed-from-vibration: BPFO not within one order bin"
+pycheck "$S" 's["marker_sets"]["vibration_shaft"]["markers"] == 16' || bad "--speed-from-vibration: shaft markers"
 
 # 8. bad input: non-zero exit, one line "rebsim analyze: error: ...", nothing written
 printf 't_s\n0.1\n0.3\n0.2\n' >"$tmp/decreasing.csv"
@@ -257,6 +263,11 @@ expect_error "$sig" --rpm 1000 --spc 331
 grep -q -- "--spc.*prime factor above 7" "$tmp/e" || bad "--spc 331: message"
 expect_error "$sig" --rpm 1000 --welch 997
 expect_error "$sig" --format xls
+expect_error "$tmp/gen" --speed-from-vibration
+grep -q -- "--rpm-range" "$tmp/e" || bad "--speed-from-vibration without a range: message does not name --rpm-range"
+expect_error "$tmp/gen" --speed-from-vibration --rpm-range 500,1500 --track-harmonics 0
+grep -q -- "--track-harmonics" "$tmp/e" || bad "--track-harmonics 0: message does not name the option"
+expect_error "$sig" --speed-from-vibration --rpm-range 500,1500
 expect_error "$tmp/missing.wav"
 if "$cli" analyze "$sig" >"$tmp/o" 2>"$tmp/e"; then bad "accepted without -o"; fi
 exit $fail

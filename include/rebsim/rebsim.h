@@ -26,6 +26,9 @@
 #include "rebsim/marker.h"
 #include "rebsim/order.h"
 #include "rebsim/analysis.h"
+#include "rebsim/stft.h"
+#include "rebsim/tacholess.h"
+#include "rebsim/maps.h"
 #include "rebsim/plot.h"
 #include "rebsim/dataset.h"
 
