@@ -1,7 +1,8 @@
 #!/bin/sh
 # rebsim diagnose on real records (../shared/data/cwru, drive-end channel X<n>_DE_time, rpm from
 # X<n>RPM, SKF 6205): 130 and 135 outer race, 105 and 109 inner race, 97 (48 kHz normal baseline) no
-# fault found, each with the kurtogram band (the default) and with the fixed band; 118 (ball, the
+# fault found, each with the kurtogram band (the default), the fixed band, and pre-whitening with
+# the kurtogram band; 118 (ball, the
 # hard case) is run and reported, not judged. On generated folders (the bearing, markers and speed
 # from meta.json, the paper's speed fluctuation, 0 dB): each of the four fault classes. rebsim
 # analyze --band auto on the paper's case at constant speed demodulates the pulse's 6.3 kHz mode and
@@ -58,13 +59,17 @@ if [ -f "$cwru/130.mat" ]; then
     for rec in 130:12000:outer 135:48000:outer 105:12000:inner 109:48000:inner 097:48000:none 118:12000:; do
         n=${rec%%:*}; rest=${rec#*:}; fs=${rest%%:*}; want=${rest#*:}
         file="$cwru/$(echo "$n" | sed 's/^0*//').mat"
-        for band in auto fixed; do
+        for band in auto fixed prewhiten; do
             out="$tmp/c$n$band"
-            "$cli" diagnose "$file" --fs "$fs" --variable "X${n}_DE_time" --bearing 6205 --band "$band" -o "$out" \
+            if [ "$band" = prewhiten ]; then set -- --prewhiten; else set -- --band "$band"; fi
+            "$cli" diagnose "$file" --fs "$fs" --variable "X${n}_DE_time" --bearing 6205 "$@" -o "$out" \
                 >"$tmp/o" 2>"$tmp/e" || { bad "CWRU $n --band $band: $(cat "$tmp/e")"; continue; }
             v=$(jget "$out/summary.json" 's["diagnosis"]["verdict"]')
             src=$(jget "$out/summary.json" 's["rpm_source"]')
             [ "$src" = "X${n}RPM" ] || bad "CWRU $n: rpm from $src, expected X${n}RPM"
+            if [ "$band" = prewhiten ]; then
+                [ "$(jget "$out/summary.json" 's["prewhitened"]')" = True ] || bad "CWRU $n --prewhiten: not recorded"
+            fi
             if [ -n "$want" ]; then
                 [ "$v" = "$want" ] || bad "CWRU $n --band $band: verdict $v, expected $want ($(cat "$tmp/o"))"
             fi
