@@ -268,6 +268,9 @@ static int load_folder(args *a)
     memcpy(a->sp_path, f.speed, sizeof a->sp_path);
     memcpy(a->imp_path, f.impacts, sizeof a->imp_path);
     if (isnan(a->order) && !a->bearing) a->order = f.order;
+    /* diagnose: --bearing names the classes to test, not the fault; the folder's pre-generated
+     * markers still mark its impacts, one cycle per fault period */
+    if (a->diagnose && isnan(a->marker_order)) a->marker_order = f.order;
     a->builtin_pulse = f.builtin_pulse;
     if (f.file_pulse) {
         memcpy(a->fp_path, f.pulse_path, sizeof a->fp_path);

@@ -27,6 +27,9 @@ for fault in outer inner ball cage; do
     echo "generated $fault: $(cat "$tmp/o")"
 done
 grep -q '^rebsim diagnose: cage: score ' "$tmp/o" || bad "human line: $(cat "$tmp/o")"
+# a folder with the bearing named again: --bearing gives the classes, the folder's markers keep its fault order
+"$cli" diagnose "$tmp/g_inner" --bearing 6205 -o "$tmp/d_inner2" >"$tmp/o" 2>"$tmp/e" || bad "folder + --bearing: $(cat "$tmp/e")"
+[ "$(jget "$tmp/d_inner2/summary.json" 's["diagnosis"]["verdict"]')" = inner ] || bad "folder + --bearing: $(cat "$tmp/o")"
 jget "$tmp/d_cage/summary.json" 's["bearing"]' | grep -q 6205 || bad "bearing not recorded"
 
 # the same signal file with its speed array (shaft markers' order spectrum) and with --plot
