@@ -31,8 +31,11 @@ if(REB_WERROR)
   list(APPEND REB_WARNINGS -Werror)
 endif()
 if(REB_SANITIZE)
-  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
-  add_link_options(-fsanitize=address,undefined)
+  # gcc's -fsanitize=undefined leaves out float-cast-overflow ((size_t)NaN, (int)1e300): added, and
+  # every finding stops the program (no recovery), so a test cannot pass over one.
+  add_compile_options(-fsanitize=address,undefined,float-cast-overflow -fno-omit-frame-pointer
+                      -fno-sanitize-recover=all)
+  add_link_options(-fsanitize=address,undefined,float-cast-overflow)
 endif()
 
 # POSIX interfaces (mkstemp, rename, fsync) are used in io/; declare them explicitly under C11.

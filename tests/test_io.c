@@ -1218,6 +1218,60 @@ static void test_text_time_column_printed(void **state)
     }
 }
 
+/* ---------------------------------------------------------------- hostile input (issue 14) */
+
+/* A time column stepping by a subnormal 1e-310 s passed the uniform-time test: fs = 1/dt = inf,
+ * start 0 * inf = NaN, then (size_t)NaN in the cut. It must be refused as a time step too small to
+ * give a sampling rate, in a text table and in an .npy time row alike. */
+static void test_read_subnormal_time_step(void **state)
+{
+    fixture *f = *state;
+    reb_signal s;
+    put_text(at(f, "tiny.csv"), "t,x\n0,1\n1e-310,2\n2e-310,3\n3e-310,4\n");
+    expect_error(reb_signal_read(&s, f->path, NULL), REB_EFORMAT, "time step");
+    assert_null(strstr(reb_last_error(), "allocation"));
+    /* time row then a value row, 4 samples */
+    const double tv[8] = {0, 1e-310, 2e-310, 3e-310, 1, 2, 3, 4};
+    put_npy(at(f, "tiny.npy"), "{'descr': '<f8', 'fortran_order': False, 'shape': (2, 4), }", tv, sizeof tv);
+    expect_error(reb_signal_read(&s, f->path, NULL), REB_EFORMAT, "time step");
+    /* a step that is a normal number but lost in the magnitude of the times: 1e9 + k * 1e-8 */
+    put_text(at(f, "lost.csv"), "t,x\n1e9,1\n1.00000000000000001e9,2\n1.00000000000000002e9,3\n");
+    assert_int_not_equal(reb_signal_read(&s, f->path, NULL), REB_OK);
+    /* the smallest honest steps still read: 1 ns (1 GHz) */
+    put_text(at(f, "ns.csv"), "t,x\n0,1\n1e-9,2\n2e-9,3\n3e-9,4\n");
+    assert_int_equal(reb_signal_read(&s, f->path, NULL), REB_OK);
+    assert_near(s.fs_hz, 1e9, 1e-3);
+    reb_signal_free(&s);
+}
+
+/* A 1 KB .npy whose header claims (8589934592,) doubles was allocated (64 GiB) before the data
+ * were compared with the file: it is "truncated", found from the file size before any allocation. */
+static void test_read_npy_claimed_size(void **state)
+{
+    fixture *f = *state;
+    reb_signal s;
+    reb_read_options o = opts_fs(100);
+    unsigned char zeros[800] = {0};
+    put_npy(at(f, "big.npy"), "{'descr': '<f8', 'fortran_order': False, 'shape': (8589934592,), }", zeros,
+            sizeof zeros);
+    expect_error(reb_signal_read(&s, f->path, &o), REB_EFORMAT, "truncated");
+    assert_null(strstr(reb_last_error(), "memory"));
+    put_npy(at(f, "big2.npy"), "{'descr': '<i2', 'fortran_order': True, 'shape': (3, 4000000000), }", zeros,
+            sizeof zeros);
+    expect_error(reb_signal_read(&s, f->path, &o), REB_EFORMAT, "truncated");
+    /* a product of dimensions that overflows is malformed, not an allocation failure */
+    put_npy(at(f, "ovf.npy"), "{'descr': '<f8', 'fortran_order': False, 'shape': (4294967296, 4294967296), }",
+            zeros, sizeof zeros);
+    expect_error(reb_signal_read(&s, f->path, &o), REB_EFORMAT, NULL);
+    /* trailing bytes after the data are malformed too (a size mismatch either way) */
+    const double v[4] = {1, 2, 3, 4};
+    unsigned char more[40];
+    memcpy(more, v, 32);
+    memset(more + 32, 0, 8);
+    put_npy(at(f, "long.npy"), "{'descr': '<f8', 'fortran_order': False, 'shape': (4,), }", more, sizeof more);
+    expect_error(reb_signal_read(&s, f->path, &o), REB_EFORMAT, "bytes");
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -1247,6 +1301,8 @@ int main(void)
         cmocka_unit_test_setup_teardown(test_file_write_atomic, setup, teardown),
         cmocka_unit_test_setup_teardown(test_sha256, setup, teardown),
         cmocka_unit_test_setup_teardown(test_text_time_column_printed, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_read_subnormal_time_step, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_read_npy_claimed_size, setup, teardown),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

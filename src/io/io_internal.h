@@ -73,10 +73,11 @@ int reb__read_npy(const char *path, const reb_read_options *opt, double **x, siz
 int reb__read_mat(const char *path, const reb_read_options *opt, double **x, size_t *n, double *fs_hz,
                   size_t *first);
 
-/* Check a time column t[r * stride], r < n (n >= 2): finite, strictly increasing, every step equal to
- * the mean step within 1e-6 relative. Returns REB__TIME_OK with *fs_hz = 1 / mean step, or the
- * failure with *bad = the offending row (for NOT_UNIFORM *fs_hz is still set). */
-enum { REB__TIME_OK = 0, REB__TIME_NOT_FINITE, REB__TIME_NOT_INCREASING, REB__TIME_NOT_UNIFORM };
+/* Check a time column t[r * stride], r < n (n >= 2): finite, strictly increasing, a mean step that is
+ * a normal number with a finite reciprocal (BAD_STEP otherwise: a subnormal step such as 1e-310 s),
+ * every step equal to the mean step within 1e-6 relative. Returns REB__TIME_OK with *fs_hz = 1 / mean
+ * step, or the failure with *bad = the offending row (for NOT_UNIFORM *fs_hz is still set). */
+enum { REB__TIME_OK = 0, REB__TIME_NOT_FINITE, REB__TIME_NOT_INCREASING, REB__TIME_NOT_UNIFORM, REB__TIME_BAD_STEP };
 int reb__uniform_time(const double *t, size_t n, size_t stride, size_t *bad, double *fs_hz);
 
 /* Keep only x[i0 .. i0 + count) of the n samples (in place, shrinking the allocation). */

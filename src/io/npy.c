@@ -146,10 +146,26 @@ int reb__read_npy(const char *path, const reb_read_options *opt, double **x, siz
         goto done;
     }
     if (nch > SIZE_MAX / total || nch * total > SIZE_MAX / hd.size) {
-        rc = reb__error(REB_EFORMAT, "%s: .npy shape too large", path);
+        rc = reb__error(REB_EFORMAT, "%s: .npy shape (%zu x %zu) is too large to exist", path, r, c);
         goto done;
     }
     const size_t bytes = nch * total * hd.size;
+    /* the header's claim against the file before anything is allocated for it */
+    struct stat st;
+    long at = ftell(f);
+    if (fstat(fileno(f), &st) != 0 || at < 0) {
+        rc = reb__error(REB_EIO, "cannot read '%s': %s", path, reb__strerror(errno, eb, sizeof eb));
+        goto done;
+    }
+    const uint64_t avail = (uint64_t)st.st_size > (uint64_t)at ? (uint64_t)st.st_size - (uint64_t)at : 0;
+    if (avail != (uint64_t)bytes) {
+        rc = reb__error(REB_EFORMAT,
+                        "%s: %s: the shape (%zu x %zu) of %zu-byte values needs %zu bytes of data, the file holds "
+                        "%llu",
+                        path, avail < (uint64_t)bytes ? "truncated" : "size mismatch", r, c, hd.size, bytes,
+                        (unsigned long long)avail);
+        goto done;
+    }
     if (!(raw = reb__malloc_array(bytes, 1))) {
         rc = REB_ENOMEM;
         goto done;
@@ -176,7 +192,15 @@ int reb__read_npy(const char *path, const reb_read_options *opt, double **x, siz
         for (size_t i = 0; i < total; i++)
             t[i] = REB__NPY_AT(i, 0);
         size_t bad;
-        has_time = reb__uniform_time(t, total, 1, &bad, &file_fs) == REB__TIME_OK;
+        int why = reb__uniform_time(t, total, 1, &bad, &file_fs);
+        if (why == REB__TIME_BAD_STEP) {
+            rc = reb__error(REB_EFORMAT,
+                            "%s: channel 0 looks like time but its time step %.3g s is too small to give a sampling "
+                            "rate (1 / step is not a finite number)",
+                            path, (t[total - 1] - t[0]) / (double)(total - 1));
+            goto done;
+        }
+        has_time = why == REB__TIME_OK;
         if (!has_time) file_fs = 0;
     }
     if (opt->channel >= nch - (size_t)has_time) {

@@ -65,6 +65,8 @@ int reb_file_kind_parse(const char *name, reb_file_kind *kind)
 
 int reb__resolve_fs(const char *path, double file_fs, double opt_fs, double *fs)
 {
+    if (!isfinite(file_fs) || file_fs < 0)
+        return reb__error(REB_EFORMAT, "%s: the file states a sampling rate of %g Hz", path, file_fs);
     if (file_fs > 0 && opt_fs > 0 && fabs(file_fs - opt_fs) > 1e-6 * file_fs)
         return reb__error(REB_EINVAL,
                           "%s: the file is sampled at %.10g Hz but %.10g Hz was given "
@@ -80,6 +82,8 @@ int reb__resolve_fs(const char *path, double file_fs, double opt_fs, double *fs)
 int reb__cut_range(const char *path, const reb_read_options *opt, double fs, size_t total, size_t *i0,
                    size_t *count)
 {
+    if (!(fs > 0) || !isfinite(fs)) /* callers resolve fs first; a NaN here would become a size_t */
+        return reb__error(REB_EINVAL, "%s: sampling rate %g Hz is not finite and > 0", path, fs);
     double a = floor(opt->start_s * fs + 0.5);
     double len = floor(opt->length_s * fs + 0.5);
     double dur = (double)total / fs;

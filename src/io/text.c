@@ -2,6 +2,7 @@
  * SPDX-License-Identifier: GPL-3.0-or-later */
 #include <assert.h>
 #include <errno.h>
+#include <float.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -236,6 +237,9 @@ int reb__uniform_time(const double *t, size_t n, size_t stride, size_t *bad, dou
     }
     const double dt = (t[(n - 1) * stride] - t[0]) / (double)(n - 1);
     *fs_hz = 1.0 / dt;
+    /* a subnormal step (1e-310 s) gives fs = inf, and 0 * inf = NaN sample indices downstream */
+    *bad = n - 1;
+    if (!(dt >= DBL_MIN) || !isfinite(*fs_hz)) return REB__TIME_BAD_STEP;
     for (size_t r = 1; r < n; r++) {
         *bad = r;
         if (fabs((t[r * stride] - t[(r - 1) * stride]) - dt) > 1e-6 * dt) return REB__TIME_NOT_UNIFORM;
@@ -337,6 +341,11 @@ int reb__read_text(const char *path, const reb_read_options *opt, double **x, si
         else if (why == REB__TIME_NOT_INCREASING)
             rc = reb__error(REB_EFORMAT, "%s line %zu: time %.17g is not after the previous %.17g", path,
                             lines[bad], t.data[bad * nc], t.data[(bad - 1) * nc]);
+        else if (why == REB__TIME_BAD_STEP)
+            rc = reb__error(REB_EFORMAT,
+                            "%s line %zu: time step %.3g s is too small to give a sampling rate (1 / step is "
+                            "not a finite number)",
+                            path, lines[bad], (t.data[(nr - 1) * nc] - t.data[0]) / (double)(nr - 1));
         else if (why == REB__TIME_NOT_UNIFORM)
             rc = reb__error(REB_EFORMAT,
                             "%s line %zu: time %.9g s lies %.2f steps off the uniform grid of step %.9g s "
