@@ -15,6 +15,7 @@
 
 #include <matio.h>
 #include <sndfile.h>
+#include <zlib.h>
 
 #include "rebsim/error.h"
 #include "rebsim/io.h"
@@ -1272,6 +1273,145 @@ static void test_read_npy_claimed_size(void **state)
     expect_error(reb_signal_read(&s, f->path, &o), REB_EFORMAT, "bytes");
 }
 
+/* A small MAT v5 file builder for crafted (lying) files: little-endian, elements appended to buf. */
+typedef struct {
+    unsigned char b[8192];
+    size_t n;
+} matbuf;
+
+static void mb_u32(matbuf *m, uint32_t v)
+{
+    assert_true(m->n + 4 <= sizeof m->b);
+    for (int k = 0; k < 4; k++) m->b[m->n++] = (unsigned char)(v >> (8 * k));
+}
+
+static void mb_bytes(matbuf *m, const void *p, size_t n)
+{
+    assert_true(m->n + n <= sizeof m->b);
+    memcpy(m->b + m->n, p, n);
+    m->n += n;
+    while (m->n % 8) m->b[m->n++] = 0;
+}
+
+static void mb_header(matbuf *m)
+{
+    memset(m->b, ' ', 116);
+    memset(m->b + 116, 0, 8);
+    m->b[124] = 0x00, m->b[125] = 0x01, m->b[126] = 'I', m->b[127] = 'M';
+    m->n = 128;
+}
+
+/* The parts of an array element after its tag: flags (class), dims, name; no data. */
+static void mb_array_head(matbuf *m, uint32_t cls, uint32_t rows, uint32_t cols, const char *name)
+{
+    mb_u32(m, 6), mb_u32(m, 8), mb_u32(m, cls), mb_u32(m, 0);
+    mb_u32(m, 5), mb_u32(m, 8), mb_u32(m, rows), mb_u32(m, cols);
+    mb_u32(m, 1), mb_u32(m, (uint32_t)strlen(name));
+    mb_bytes(m, name, strlen(name));
+}
+
+static void put_mat(const char *path, const matbuf *m)
+{
+    put_bytes(path, m->b, m->n);
+}
+
+/* .mat files that lie about their sizes: libmatio allocated gigabytes for some and read others
+ * "OK" with zeros in place of the missing samples. Each is refused with one line, quickly. */
+static void test_read_mat_hostile(void **state)
+{
+    fixture *f = *state;
+    reb_signal s;
+    reb_read_options o = opts_fs(25000);
+    /* truncated: a 100-sample one-channel MAT from the project's writer, cut to 532 bytes */
+    double x[100];
+    make_signal(x, 100);
+    assert_int_equal(reb_signal_write(at(f, "full.mat"), REB_OUT_MAT, "signal", x, 100, 25000), REB_OK);
+    FILE *fp = fopen(f->path, "rb");
+    assert_non_null(fp);
+    unsigned char full[2048];
+    size_t nfull = fread(full, 1, sizeof full, fp);
+    fclose(fp);
+    assert_true(nfull > 900);
+    put_bytes(at(f, "half.mat"), full, 532);
+    expect_error(reb_signal_read(&s, f->path, &o), REB_EFORMAT, "truncated");
+    /* one byte short is as truncated as half */
+    put_bytes(at(f, "short.mat"), full, nfull - 1);
+    expect_error(reb_signal_read(&s, f->path, &o), REB_EFORMAT, "MAT");
+    /* the intact file still reads, every sample */
+    assert_int_equal(reb_signal_read(&s, at(f, "full.mat"), &o), REB_OK);
+    assert_int_equal(s.n, 100);
+    for (size_t i = 0; i < 100; i++) assert_true(s.x[i] == x[i]);
+    reb_signal_free(&s);
+
+    /* 1 KB claiming 134 M doubles: dims and byte counts agree with each other, not with the file */
+    matbuf m;
+    mb_header(&m);
+    const uint32_t big = 134217728u;
+    mb_u32(&m, 14), mb_u32(&m, 16 + 16 + 16 + 8 + 8u * big);
+    mb_array_head(&m, 6, big, 1, "sig");
+    mb_u32(&m, 9), mb_u32(&m, 8u * big);
+    double some[100] = {0};
+    mb_bytes(&m, some, sizeof some);
+    put_mat(at(f, "liar.mat"), &m);
+    expect_error(reb_signal_read(&s, f->path, &o), REB_EFORMAT, "truncated");
+
+    /* the same claim inside a compressed element: more than zlib can make of its bytes */
+    matbuf inner;
+    inner.n = 0;
+    mb_u32(&inner, 14), mb_u32(&inner, 16 + 16 + 16 + 8 + 8u * big);
+    mb_array_head(&inner, 6, big, 1, "sig");
+    mb_u32(&inner, 9), mb_u32(&inner, 8u * big);
+    mb_bytes(&inner, some, sizeof some);
+    unsigned char z[4096];
+    uLongf zl = sizeof z;
+    assert_int_equal(compress2(z, &zl, inner.b, (uLong)inner.n, 6), Z_OK);
+    mb_header(&m);
+    mb_u32(&m, 15), mb_u32(&m, (uint32_t)zl);
+    memcpy(m.b + m.n, z, zl);
+    m.n += zl;
+    put_mat(at(f, "zliar.mat"), &m);
+    expect_error(reb_signal_read(&s, f->path, &o), REB_EFORMAT, "compressed");
+
+    /* a cell array of 65536 x 65536 cells in a few hundred bytes (libmatio allocated 32 GiB of
+     * pointers for it while listing the variables), and a struct of 2^31 x 2 fields */
+    mb_header(&m);
+    mb_u32(&m, 14), mb_u32(&m, 48 + 8);
+    mb_array_head(&m, 1, 65536, 65536, "c");
+    mb_u32(&m, 14), mb_u32(&m, 0);
+    put_mat(at(f, "cells.mat"), &m);
+    expect_error(reb_signal_read(&s, f->path, &o), REB_EFORMAT, "cells");
+    mb_header(&m);
+    mb_u32(&m, 14), mb_u32(&m, 48 + 8 + 16 + 8);
+    mb_array_head(&m, 2, 2147483647u, 1, "st");
+    mb_u32(&m, (4u << 16) | 5u), mb_u32(&m, 4); /* field name length 4, small element */
+    mb_u32(&m, 1), mb_u32(&m, 8);
+    mb_bytes(&m, "ab\0\0cd\0\0", 8);
+    mb_u32(&m, 14), mb_u32(&m, 0);
+    put_mat(at(f, "struct.mat"), &m);
+    expect_error(reb_signal_read(&s, f->path, &o), REB_EFORMAT, "fields");
+
+    /* cells nested 100 deep (recursion in libmatio) */
+    mb_header(&m);
+    const size_t depth = 100;
+    /* level d >= 1 holds 40 bytes of head (an empty name) and its child: 48 (depth - 1 - d) + 40 */
+    mb_u32(&m, 14), mb_u32(&m, (uint32_t)(56 + 48 * (depth - 2) + 40));
+    for (size_t d = 0; d < depth; d++) {
+        mb_array_head(&m, 1, 1, 1, d ? "" : "deep");
+        if (d + 1 < depth) mb_u32(&m, 14), mb_u32(&m, (uint32_t)(48 * (depth - 2 - d) + 40));
+    }
+    put_mat(at(f, "deep.mat"), &m);
+    expect_error(reb_signal_read(&s, f->path, &o), REB_EFORMAT, "nested");
+
+    /* a data part shorter than the dimensions say (libmatio filled the rest with zeros) */
+    mb_header(&m);
+    mb_u32(&m, 14), mb_u32(&m, 48 + 8 + 80);
+    mb_array_head(&m, 6, 100, 1, "sig");
+    mb_u32(&m, 9), mb_u32(&m, 80);
+    mb_bytes(&m, some, 80);
+    put_mat(at(f, "few.mat"), &m);
+    expect_error(reb_signal_read(&s, f->path, &o), REB_EFORMAT, "dimensions need");
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -1303,6 +1443,7 @@ int main(void)
         cmocka_unit_test_setup_teardown(test_text_time_column_printed, setup, teardown),
         cmocka_unit_test_setup_teardown(test_read_subnormal_time_step, setup, teardown),
         cmocka_unit_test_setup_teardown(test_read_npy_claimed_size, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_read_mat_hostile, setup, teardown),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

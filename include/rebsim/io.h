@@ -102,7 +102,10 @@ int reb_file_kind_parse(const char *name, reb_file_kind *kind);
  *                sample size) or .npy, non-numeric text cell (line and column), non-uniform or
  *                non-increasing time column (line), a NaN/Inf sample (its 0-based index), a complex
  *                or non-numeric .mat variable, an .npy dtype other than plain real numbers, a file
- *                of a known audio extension that libsndfile cannot decode;
+ *                of a known audio extension that libsndfile cannot decode, a header claiming more
+ *                (or other) data than the file holds (.npy shape; .mat element sizes: the .mat
+ *                structure is checked before libmatio reads it, see docs/io.md), a time step too
+ *                small to give a finite sampling rate;
  *   REB_ENODATA  empty file or no data rows; missing .mat variable or text column (message lists the
  *                names available);
  *   REB_EINVAL   invalid option, missing sampling rate ("give it with --fs"), rate disagreeing with

@@ -6,6 +6,7 @@
 #include <locale.h>
 #include <stddef.h>
 #include <stdint.h>
+#include <stdio.h>
 
 #include "rebsim/io.h"
 
@@ -91,6 +92,20 @@ int reb__table_read_lines(reb_table *out, const char *path, size_t **line_of_row
  * at path (overwritten). */
 int reb__mat_write(const char *path, const char *name, const double *colmajor, size_t n_rows, size_t n_cols,
                    double fs_hz);
+
+/* The structure of a MATLAB file, checked before libmatio reads it (mat_check.c): every element
+ * inside its parent and the file, compressed elements inflated (streaming) and checked the same
+ * way, array sizes against the bytes that hold them. f is open on the file (rewound on return).
+ * Returns REB_OK with *info filled, REB_EFORMAT (one line: what, which variable, at which byte),
+ * REB_ENODATA (empty file), REB_EIO, REB_ENOMEM. */
+typedef struct {
+    int version;   /* 4, 5, or 73 (HDF5: only its signature is checked) */
+    uint64_t size; /* file size in bytes */
+} reb__mat_file;
+int reb__mat_check(FILE *f, const char *path, reb__mat_file *info);
+/* The most bytes one array of the file may need once converted to doubles: 8 x 1032 (deflate's
+ * limit) x the file size, plus 4 KiB. The reader refuses a variable claiming more. */
+uint64_t reb__mat_alloc_cap(const reb__mat_file *info);
 
 /* Install the matio log handler once (messages go to a thread-local buffer). take_message returns
  * ": <last matio message>" ready to append, or "" if none, and clears it. */

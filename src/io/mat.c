@@ -1,12 +1,14 @@
 /* MATLAB .mat files through libmatio: reading a real numeric array, writing a v5 file.
  * SPDX-License-Identifier: GPL-3.0-or-later */
 #include <assert.h>
+#include <errno.h>
 #include <math.h>
 #include <pthread.h>
 #include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
 #include <matio.h>
 
@@ -51,11 +53,17 @@ static int reb__is_numeric(enum matio_classes c)
     return c >= MAT_C_DOUBLE && c <= MAT_C_UINT64;
 }
 
-static size_t reb__numel(const matvar_t *v)
+/* Product of the dimensions; *overflow set (and SIZE_MAX returned) when it does not fit. */
+static size_t reb__numel(const matvar_t *v, int *overflow)
 {
     size_t n = 1;
-    for (int i = 0; i < v->rank; i++)
+    for (int i = 0; i < v->rank && v->dims; i++) {
+        if (v->dims[i] != 0 && n > SIZE_MAX / v->dims[i]) {
+            *overflow = 1;
+            return SIZE_MAX;
+        }
         n *= v->dims[i];
+    }
     return n;
 }
 
@@ -134,25 +142,53 @@ int reb__read_mat(const char *path, const reb_read_options *opt, double **x, siz
     matvar_t *v = NULL;
     double *y = NULL;
     int rc = REB_OK;
+    char eb[128];
+    /* The file's structure is checked before libmatio sees it (mat_check.c), and libmatio is then
+     * given the very file checked (its descriptor), not whatever the name points to by then. */
+    FILE *f = fopen(path, "rb");
+    if (!f) return reb__error(REB_EIO, "cannot open '%s': %s", path, reb__strerror(errno, eb, sizeof eb));
+    reb__mat_file mf;
+    if ((rc = reb__mat_check(f, path, &mf)) != REB_OK) {
+        fclose(f);
+        return rc;
+    }
+    char fd_path[64];
+    snprintf(fd_path, sizeof fd_path, "/proc/self/fd/%d", fileno(f));
+    const uint64_t cap = reb__mat_alloc_cap(&mf);
     reb__matio_init();
-    mat_t *mat = Mat_Open(path, MAT_ACC_RDONLY);
-    if (!mat)
-        return reb__error(REB_EFORMAT, "%s: not a MATLAB file libmatio can read%s", path,
-                          reb__matio_take_message());
+    mat_t *mat = Mat_Open(access(fd_path, R_OK) == 0 ? fd_path : path, MAT_ACC_RDONLY);
+    if (!mat) {
+        fclose(f);
+        return reb__error(REB_EFORMAT, "%s: not a MATLAB file libmatio can read%s", path, reb__matio_take_message());
+    }
 
-    /* one pass over the headers: the names (for messages), the candidates, an fs scalar */
+    /* one pass over the headers: the names (for messages), the candidates, an fs scalar, and what
+     * the chosen variable is, so that only a real numeric array within the cap is ever read */
     Mat_Rewind(mat);
     matvar_t *info;
+    enum matio_classes t_class = MAT_C_EMPTY;
+    int t_found = 0, t_complex = 0;
+    size_t t_numel = 0;
+    int t_overflow = 0;
     while ((info = Mat_VarReadNextInfo(mat)) != NULL) {
         const char *nm = info->name ? info->name : "?";
         reb__append_name(all, sizeof all, &n_all, nm);
         int numeric = reb__is_numeric(info->class_type) && !info->isComplex;
-        size_t ne = reb__numel(info);
-        if (numeric && ne == 1 && reb__is_fs_name(nm) && !fs_name[0])
+        int overflow = 0;
+        size_t ne = reb__numel(info, &overflow);
+        if (numeric && ne == 1 && !overflow && reb__is_fs_name(nm) && !fs_name[0])
             snprintf(fs_name, sizeof fs_name, "%s", nm);
         else if (numeric && info->rank == 2 && ne > 1) {
             if (n_vec == 0) snprintf(only, sizeof only, "%s", nm);
             reb__append_name(vectors, sizeof vectors, &n_vec, nm);
+        }
+        const char *want = opt->variable ? opt->variable : (n_vec == 1 ? only : NULL);
+        if (!t_found && want && info->name && strcmp(info->name, want) == 0) {
+            t_found = 1;
+            t_class = info->class_type;
+            t_complex = info->isComplex;
+            t_numel = ne;
+            t_overflow = overflow;
         }
         Mat_VarFree(info);
     }
@@ -169,20 +205,47 @@ int reb__read_mat(const char *path, const reb_read_options *opt, double **x, siz
         }
         target = only;
     }
+    if (!t_found) {
+        rc = reb__error(REB_ENODATA, "%s: no variable '%s' (variables: %s)", path, target, n_all ? all : "none");
+        goto done;
+    }
+    if (!reb__is_numeric(t_class) || t_complex) {
+        rc = reb__error(REB_EFORMAT, "%s: variable '%s' is %s, not a real numeric array", path, target,
+                        t_complex ? "complex" : reb__class_name(t_class));
+        goto done;
+    }
+    if (t_overflow || t_numel > cap / sizeof(double)) {
+        rc = reb__error(REB_EFORMAT,
+                        "%s: variable '%s' claims %zu%s values, more than a file of %llu bytes can hold (truncated or "
+                        "size-lying file)",
+                        path, target, t_numel, t_overflow ? "+" : "", (unsigned long long)mf.size);
+        goto done;
+    }
     v = Mat_VarRead(mat, target);
     if (!v) {
         rc = reb__error(REB_ENODATA, "%s: no variable '%s' (variables: %s)", path, target,
                         n_all ? all : "none");
         goto done;
     }
-    if (!reb__is_numeric(v->class_type) || v->isComplex || !v->data) {
+    if (!reb__is_numeric(v->class_type) || v->isComplex) {
         rc = reb__error(REB_EFORMAT, "%s: variable '%s' is %s, not a real numeric array", path, target,
                         v->isComplex ? "complex" : reb__class_name(v->class_type));
+        goto done;
+    }
+    if (!v->data && t_numel > 0) {
+        rc = reb__error(REB_EFORMAT, "%s: the data of variable '%s' cannot be read%s", path, target,
+                        reb__matio_take_message());
         goto done;
     }
     if (v->rank != 2) {
         rc = reb__error(REB_EFORMAT, "%s: variable '%s' has %d dimensions, expected a vector or matrix", path,
                         target, v->rank);
+        goto done;
+    }
+    /* what was read must be what the header pass announced (the reading and the check agree) */
+    int ovf = 0;
+    if (reb__numel(v, &ovf) != t_numel || ovf) {
+        rc = reb__error(REB_EFORMAT, "%s: variable '%s' changed size between two reads of the file", path, target);
         goto done;
     }
     /* a vector in either orientation is one channel; an r x c matrix holds c channels of r samples */
@@ -205,9 +268,11 @@ int reb__read_mat(const char *path, const reb_read_options *opt, double **x, siz
     }
     double file_fs = 0;
     if (fs_name[0]) {
-        matvar_t *f = Mat_VarRead(mat, fs_name);
-        if (f && f->data && reb__numel(f) == 1) file_fs = reb__mat_elem(f, 0);
-        Mat_VarFree(f);
+        matvar_t *fv = Mat_VarRead(mat, fs_name);
+        int fs_ovf = 0;
+        if (fv && fv->data && reb__numel(fv, &fs_ovf) == 1 && reb__is_numeric(fv->class_type) && !fv->isComplex)
+            file_fs = reb__mat_elem(fv, 0);
+        Mat_VarFree(fv);
         if (!(file_fs > 0) || !isfinite(file_fs)) {
             rc = reb__error(REB_EFORMAT, "%s: variable '%s' = %g is not a sampling rate", path, fs_name,
                             file_fs);
@@ -228,6 +293,7 @@ done:
     free(y);
     Mat_VarFree(v);
     Mat_Close(mat);
+    fclose(f);
     return rc;
 }
 
