@@ -346,49 +346,6 @@ static int parse(int argc, char **argv, gen_params *p, const char **outdir, int 
     return id < 0 ? -1 : 0;
 }
 
-/* The characteristic order (and cage order) from a bearing, when one is named. */
-static int resolve_order(gen_params *p)
-{
-    if (!p->bearing && p->geom_n <= 0) {
-        if (p->fault) {
-            cli_error(CMD, "--fault needs --bearing or a geometry (--elements ...)");
-            return -1;
-        }
-        return 0;
-    }
-    if (p->bearing && p->geom_n > 0) {
-        cli_error(CMD, "give either --bearing or a geometry, not both");
-        return -1;
-    }
-    reb_bearing_geometry g;
-    if (p->bearing) {
-        const reb_bearing_entry *e;
-        if (reb_bearing_lookup(p->bearing, &e) != REB_OK) return cli_lib_error(CMD, "--bearing", REB_ENODATA), -1;
-        g = e->geometry;
-    } else {
-        if (p->geom_n != floor(p->geom_n)) {
-            cli_error(CMD, "--elements must be a whole number");
-            return -1;
-        }
-        g.n_elements = (size_t)p->geom_n;
-        g.element_diameter = p->geom_d;
-        g.pitch_diameter = p->geom_D;
-        g.contact_angle_rad = p->geom_angle_deg * REB_CLI_PI / 180.0;
-    }
-    reb_fault_kind kind = REB_FAULT_OUTER;
-    if (!p->fault) {
-        cli_error(CMD, "a bearing needs --fault outer|inner|ball|ball2|cage");
-        return -1;
-    }
-    int rc = reb_fault_kind_parse(p->fault, &kind);
-    if (rc == REB_OK) rc = reb_bearing_order(&g, kind, &p->cfg.impacts.order);
-    reb_bearing_orders all;
-    if (rc == REB_OK) rc = reb_bearing_orders_compute(&g, &all);
-    if (rc != REB_OK) return cli_lib_error(CMD, "bearing", rc), -1;
-    if (!p->cage_order_given) p->cfg.cage_order = all.ftf;
-    return 0;
-}
-
 /* Read the speed file into rows of (t_s, shaft_hz) (reb_speed_file_read: every row checked, the
  * message naming the file's own line and unit, "line 7: speed -10 rpm is negative"). */
 static int read_speed_file(gen_params *p, double **t, double **hz, size_t *n)
@@ -679,7 +636,11 @@ static int run(gen_params *p, const char *outdir, int quiet, int plot)
     gen_plot gp;
     memset(&gp, 0, sizeof gp);
 
-    if (resolve_order(p) != 0) goto done;
+    char err[512];
+    if (gen_params_resolve_order(p, err, sizeof err) != 0) {
+        cli_error(CMD, "%s", err);
+        goto done;
+    }
     inputs = json_object();
     if (!inputs || record_input(inputs, p, "pulse_file", "pulse file", "--pulse", p->pulse_path) != 0 ||
         record_input(inputs, p, "speed_file", "speed file", "--speed-file",

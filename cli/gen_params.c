@@ -2,6 +2,9 @@
  * SPDX-License-Identifier: GPL-3.0-or-later */
 #include "gen_params.h"
 
+#include "cli.h"
+#include "rebsim/bearing.h"
+
 #include <math.h>
 #include <stddef.h>
 #include <stdio.h>
@@ -251,5 +254,43 @@ int gen_params_from_json(gen_params *p, const json_t *meta, char *err, size_t er
         }
         }
     }
+    return 0;
+}
+
+/* One message into err; returns -1. */
+static int say(char *err, size_t len, const char *what, const char *detail)
+{
+    snprintf(err, len, "%s%s%s", what, detail ? ": " : "", detail ? detail : "");
+    return -1;
+}
+
+int gen_params_resolve_order(gen_params *p, char *err, size_t err_len)
+{
+    if (!p->bearing && p->geom_n <= 0) {
+        if (p->fault) return say(err, err_len, "--fault needs --bearing or a geometry (--elements ...)", NULL);
+        return 0;
+    }
+    if (p->bearing && p->geom_n > 0) return say(err, err_len, "give either --bearing or a geometry, not both", NULL);
+    reb_bearing_geometry g;
+    if (p->bearing) {
+        const reb_bearing_entry *e;
+        if (reb_bearing_lookup(p->bearing, &e) != REB_OK) return say(err, err_len, "--bearing", reb_last_error());
+        g = e->geometry;
+    } else {
+        if (p->geom_n != floor(p->geom_n) || !(p->geom_n < 1e9))
+            return say(err, err_len, "--elements must be a whole number", NULL);
+        g.n_elements = (size_t)p->geom_n;
+        g.element_diameter = p->geom_d;
+        g.pitch_diameter = p->geom_D;
+        g.contact_angle_rad = p->geom_angle_deg * REB_CLI_PI / 180.0;
+    }
+    reb_fault_kind kind = REB_FAULT_OUTER;
+    if (!p->fault) return say(err, err_len, "a bearing needs --fault outer|inner|ball|ball2|cage", NULL);
+    int rc = reb_fault_kind_parse(p->fault, &kind);
+    if (rc == REB_OK) rc = reb_bearing_order(&g, kind, &p->cfg.impacts.order);
+    reb_bearing_orders all;
+    if (rc == REB_OK) rc = reb_bearing_orders_compute(&g, &all);
+    if (rc != REB_OK) return say(err, err_len, "bearing", reb_last_error()[0] ? reb_last_error() : reb_strerror(rc));
+    if (!p->cage_order_given) p->cfg.cage_order = all.ftf;
     return 0;
 }

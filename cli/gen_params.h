@@ -56,5 +56,8 @@ void gen_params_set_str(char **field, const char *value);
 json_t *gen_params_to_json(const gen_params *p);
 /* Fill p from a meta.json object; 0 or -1 with a message in err (names the key). */
 int gen_params_from_json(gen_params *p, const json_t *meta, char *err, size_t err_len);
+/* The characteristic order (and the cage order, unless given) from the named bearing or geometry
+ * and fault, when one is named: 0, or -1 with a one-line message in err naming the option. */
+int gen_params_resolve_order(gen_params *p, char *err, size_t err_len);
 
 #endif
