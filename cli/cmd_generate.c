@@ -44,7 +44,7 @@ static void help(void)
            "  --quiet                 print nothing on success\n"
            "  --plot                  also draw the results as PNG and SVG into DIR (see below)\n");
     printf("signal:\n"
-           "  --fs HZ                 output sampling rate in Hz [%g]\n"
+           "  --fs HZ                 output sampling rate in Hz [%g] (built-in pulse: 1600 .. 1e6 Hz)\n"
            "  --duration S            length in s [%g]\n"
            "base pulse:\n"
            "  --pulse FILE            measured impulse response: any libsndfile format, .f32/.f64 raw\n"
@@ -61,7 +61,7 @@ static void help(void)
            "  --speed KIND            constant, sine, ramp, random or file [sine]\n"
            "  --rpm R | --shaft-hz F  nominal (constant, sine) or mean (random) speed [%g rpm]\n"
            "  --fm-amp HZ             sine: FM amplitude in Hz, the paper's FM_factor [%g]\n"
-           "  --fm-rate HZ            sine: modulation rate in Hz [%g]\n"
+           "  --fm-rate HZ            sine: modulation rate in Hz, <= --fs / 2 [%g]\n"
            "  --fm-phase DEG          sine: modulation phase at t = 0 in degrees [0]\n"
            "  --start-rpm R           ramp: speed before the ramp in rpm [%g]\n"
            "  --end-rpm R             ramp: speed after the ramp in rpm [%g]\n"
@@ -69,7 +69,7 @@ static void help(void)
            "  --ramp-length S         ramp: ramp length in s, 0 = to the end [%g]\n"
            "  --min-rpm R             random: lowest speed in rpm [%g]\n"
            "  --max-rpm R             random: highest speed in rpm [%g]\n"
-           "  --bandwidth HZ          random: highest frequency of the fluctuation in Hz [%g]\n"
+           "  --bandwidth HZ          random: highest frequency of the fluctuation in Hz, <= --fs / 2 [%g]\n"
            "  --speed-seed N          random: seed [%llu]\n"
            "  --speed-file FILE       file: rows of (time s, speed); implies --speed file\n"
            "  --speed-unit U          file: rpm or hz; default from a header naming rpm or hz\n"
@@ -80,7 +80,8 @@ static void help(void)
            sp->ramp_start_s, sp->ramp_s, sp->random_min_hz * 60.0, sp->random_max_hz * 60.0,
            sp->random_bw_hz, (unsigned long long)sp->random_seed);
     printf("fault:\n"
-           "  --order X               characteristic order, impacts per shaft revolution [%g]\n"
+           "  --order X               characteristic order, impacts per shaft revolution [%g];\n"
+           "                          X x the highest shaft speed must be <= --fs / 2 (two samples an impact)\n"
            "  --bearing NAME          catalogue bearing (see 'rebsim bearing --list'), with --fault\n"
            "  --elements N --element-diameter D --pitch-diameter P [--contact-angle DEG]\n"
            "                          bearing geometry (any length unit; angle in degrees [0]), with --fault\n"
@@ -601,7 +602,8 @@ static void options_for_fields(char *dst, size_t cap, const char *msg)
         {"cage_order", "--cage-order"}, {"order", "--order"}, {"fm_amp_hz", "--fm-amp"}, {"fm_rate_hz", "--fm-rate"},
         {"ramp_start_s", "--ramp-start"}, {"ramp_s", "--ramp-length"}, {"random_bw_hz", "--bandwidth"},
         {"amp_power", "--amp-power"}, {"amp_scatter", "--amp-scatter"}, {"snr_db", "--snr"},
-        {"background_gain", "--background-gain"},
+        {"background_gain", "--background-gain"}, {"shaft_hz", "--rpm"}, {"start_hz", "--start-rpm"},
+        {"end_hz", "--end-rpm"}, {"random_max_hz", "--max-rpm"}, {"random_min_hz", "--min-rpm"},
     };
     size_t k = 0;
     while (*msg && k + 1 < cap) {

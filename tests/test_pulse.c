@@ -172,7 +172,9 @@ static void test_builtin_invalid(void **state)
     (void)state;
     double *x = (double *)&x;
     size_t n = 7;
-    const double bad[] = {0.0, -25000.0, 500.0, NAN, INFINITY, 2e6};
+    /* 1000 and 1500 Hz: every mode (the lowest at 700 Hz) lies above 0.45 fs, and the pulse used
+     * to come back as a constant -55 g (0/0 scaled); the message names the lowest usable rate */
+    const double bad[] = {0.0, -25000.0, 500.0, 1000.0, 1500.0, 1599.0, NAN, INFINITY, 2e6};
     for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) {
         reb_clear_error();
         assert_int_equal(reb_pulse_builtin(bad[i], &x, &n), REB_EINVAL);
@@ -180,7 +182,9 @@ static void test_builtin_invalid(void **state)
         assert_int_equal(n, 0);
         assert_true(reb_last_error()[0] != '\0');
         assert_int_equal(reb_pulse_builtin_length(bad[i]), 0);
+        assert_non_null(strstr(reb_last_error(), "1600"));
     }
+    assert_int_equal(reb_pulse_builtin_length(1600.0), 800);
     double buf[16];
     reb_clear_error();
     assert_int_equal(reb_pulse_builtin_fill(25000.0, buf, 16), REB_EINVAL);

@@ -584,6 +584,23 @@ static void test_invalid_config(void **state)
     BAD(c.amp_scatter = -1.0, REB_EINVAL, "amp_scatter");
     BAD(c.snr_db = INFINITY, REB_EINVAL, "snr_db");
     BAD(c.background_gain = NAN, REB_EINVAL, "background_gain");
+    /* huge but finite speeds (issue 14): impacts closer than two samples, fluctuations above
+     * Nyquist; refused up front, naming the field, before any work (they ran for minutes) */
+    BAD(c.speed.shaft_hz = 1e12 / 60.0, REB_EINVAL, "shaft_hz");
+    BAD((c.speed.kind = REB_SPEED_RAMP, c.speed.end_hz = 1e12 / 60.0), REB_EINVAL, "end_hz");
+    BAD((c.speed.kind = REB_SPEED_RAMP, c.speed.start_hz = 3000.0), REB_EINVAL, "start_hz");
+    BAD((c.speed.kind = REB_SPEED_RANDOM, c.speed.random_max_hz = 1e9), REB_EINVAL, "random_max_hz");
+    BAD((c.speed.kind = REB_SPEED_RANDOM, c.speed.random_bw_hz = 1e12), REB_EINVAL, "random_bw_hz");
+    BAD(c.speed.fm_rate_hz = 2e4, REB_EINVAL, "fm_rate_hz");
+    BAD(c.impacts.order = 1e6, REB_EINVAL, "order");
+    /* the limit itself: order x highest speed = fs / 2 is still allowed, just above is not */
+    c = d;
+    c.speed.kind = REB_SPEED_CONSTANT;
+    c.impacts.order = 5.0;
+    c.speed.shaft_hz = c.fs_hz / 2.0 / c.impacts.order;
+    assert_int_equal(reb_gen_config_validate(&c), REB_OK);
+    c.speed.shaft_hz = nextafter(c.speed.shaft_hz, INFINITY);
+    expect_invalid(&c, REB_EINVAL, "fs_hz / 2");
 #undef BAD
 }
 

@@ -34,11 +34,16 @@ extern "C" {
 
 #define REB_PULSE_BUILTIN_LENGTH_S 0.5     /* fixed length in s */
 #define REB_PULSE_BUILTIN_FULL_SCALE_G 55.0 /* ADC range +/- this, in g */
+/* Rates the built-in pulse exists at: below 1600 Hz even its lowest mode (700 Hz) would lie above
+ * 0.45 fs and be left out, leaving nothing. */
+#define REB_PULSE_BUILTIN_MIN_FS_HZ 1600.0
+#define REB_PULSE_BUILTIN_MAX_FS_HZ 1e6
 
-/* Number of samples of the built-in pulse at fs_hz: round(0.5 * fs_hz); 0 when fs_hz is invalid. */
+/* Number of samples of the built-in pulse at fs_hz: round(0.5 * fs_hz); 0 when fs_hz is invalid
+ * (not finite, or outside REB_PULSE_BUILTIN_MIN_FS_HZ .. REB_PULSE_BUILTIN_MAX_FS_HZ). */
 size_t reb_pulse_builtin_length(double fs_hz);
 
-/* Fill out[n] with the built-in pulse at fs_hz. fs_hz finite, 1000 <= fs_hz <= 1e6; n must equal
+/* Fill out[n] with the built-in pulse at fs_hz. fs_hz finite, 1600 <= fs_hz <= 1e6; n must equal
  * reb_pulse_builtin_length(fs_hz). Returns REB_OK, REB_EINVAL (fs_hz or n), REB_ENOMEM. */
 int reb_pulse_builtin_fill(double fs_hz, double *out, size_t n);
 

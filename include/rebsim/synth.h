@@ -83,7 +83,11 @@ reb_gen_config reb_gen_config_default(void);
 
 /* Check every field; REB_OK, or REB_EINVAL / REB_ERANGE (speed table span) with the offending
  * field named in reb_last_error(): fs_hz or duration_s not finite > 0, duration_s * fs_hz rounding
- * to 0 samples or above 2^53, the impacts and speed fields (see impacts.h, speed.h), unknown mode
+ * to 0 samples or above 2^53, the impacts and speed fields (see impacts.h, speed.h), an impact rate
+ * order x highest shaft speed above fs_hz / 2 (every impact interval spans at least two samples;
+ * the highest speed: shaft_hz (constant), shaft_hz + |fm_amp_hz| (sine), max(start_hz, end_hz)
+ * (ramp), random_max_hz, the table's largest row), a speed fluctuation above fs_hz / 2 (sine
+ * fm_rate_hz with fm_amp_hz != 0, random_bw_hz with max > min), unknown mode
  * or amp, amp_power not finite, a depth outside [0, 1], cage_order <= 0 with cage modulation,
  * amp_scatter < 0, snr_db infinite, background_gain not finite. */
 int reb_gen_config_validate(const reb_gen_config *cfg);

@@ -42,7 +42,9 @@ const char *reb_pulse_builtin_label(void)
 
 size_t reb_pulse_builtin_length(double fs_hz)
 {
-    if (!isfinite(fs_hz) || fs_hz < 1000.0 || fs_hz > 1e6) return 0;
+    /* below REB_PULSE_BUILTIN_MIN_FS_HZ even the lowest mode (700 Hz) lies above 0.45 fs: nothing
+     * would be left of the pulse */
+    if (!isfinite(fs_hz) || fs_hz < REB_PULSE_BUILTIN_MIN_FS_HZ || fs_hz > REB_PULSE_BUILTIN_MAX_FS_HZ) return 0;
     return (size_t)llround(REB_PULSE_BUILTIN_LENGTH_S * fs_hz);
 }
 
@@ -71,11 +73,19 @@ static double clean_pulse(double t_s, double fs_hz)
     return y;
 }
 
+static int builtin_fs_error(double fs_hz)
+{
+    return reb__error(REB_EINVAL,
+                      "built-in pulse: fs %g Hz is outside %g .. %g Hz (below, even its lowest mode, %g Hz, lies above "
+                      "0.45 fs; give a measured pulse file for a lower rate)",
+                      fs_hz, REB_PULSE_BUILTIN_MIN_FS_HZ, REB_PULSE_BUILTIN_MAX_FS_HZ, modes[0].f_hz);
+}
+
 int reb_pulse_builtin_fill(double fs_hz, double *out, size_t n)
 {
     assert(out);
     size_t want = reb_pulse_builtin_length(fs_hz);
-    if (want == 0) return reb__error(REB_EINVAL, "built-in pulse: fs %g Hz outside 1000 .. 1e6 Hz", fs_hz);
+    if (want == 0) return builtin_fs_error(fs_hz);
     if (n != want)
         return reb__error(REB_EINVAL, "built-in pulse: buffer of %zu samples, need %zu at %g Hz", n, want, fs_hz);
     for (size_t i = 0; i < n; i++) out[i] = clean_pulse((double)i / fs_hz, fs_hz);
@@ -102,7 +112,7 @@ int reb_pulse_builtin(double fs_hz, double **pulse, size_t *n)
     *pulse = NULL;
     *n = 0;
     size_t len = reb_pulse_builtin_length(fs_hz);
-    if (len == 0) return reb__error(REB_EINVAL, "built-in pulse: fs %g Hz outside 1000 .. 1e6 Hz", fs_hz);
+    if (len == 0) return builtin_fs_error(fs_hz);
     double *x = reb__malloc_array(len, sizeof *x);
     if (!x) return REB_ENOMEM;
     int rc = reb_pulse_builtin_fill(fs_hz, x, len);

@@ -103,6 +103,52 @@ static int check_unit(const char *name, double v)
     return REB_OK;
 }
 
+/* The highest shaft speed a (checked) profile config can reach, and the fields that set it. */
+static double highest_speed_hz(const reb_speed_config *sp, const char **fields)
+{
+    switch (sp->kind) {
+    case REB_SPEED_CONSTANT: *fields = "shaft_hz"; return sp->shaft_hz;
+    case REB_SPEED_SINE: *fields = "shaft_hz + fm_amp_hz"; return sp->shaft_hz + fabs(sp->fm_amp_hz);
+    case REB_SPEED_RAMP:
+        *fields = sp->end_hz > sp->start_hz ? "end_hz" : "start_hz";
+        return fmax(sp->start_hz, sp->end_hz);
+    case REB_SPEED_RANDOM: *fields = "random_max_hz"; return sp->random_max_hz;
+    case REB_SPEED_TABLE: {
+        *fields = "the speed table";
+        double m = 0.0;
+        for (size_t i = 0; sp->table_hz && i < sp->table_n; i++) m = fmax(m, sp->table_hz[i]);
+        return m;
+    }
+    }
+    *fields = "speed";
+    return 0.0;
+}
+
+/* Bounded work for huge finite parameters: every impact interval at least two samples (the impact
+ * rate order x speed at most fs / 2) and no speed fluctuation above Nyquist. Beyond these a pulse
+ * would be cut to one sample or none, the stream would hold more impacts than samples, and the
+ * speed output would alias; 1e12 rpm ran for minutes and wrote 71 MB of impacts for 0.1 s. */
+static int check_rates(const reb_gen_config *cfg)
+{
+    const double nyq = 0.5 * cfg->fs_hz;
+    const reb_speed_config *sp = &cfg->speed;
+    const char *fields;
+    const double fmax = highest_speed_hz(sp, &fields), rate = cfg->impacts.order * fmax;
+    if (!(rate <= nyq))
+        return reb__error(REB_EINVAL,
+                          "generator: the impact rate order x highest shaft speed = %g x %g Hz (%s) = %g /s is above "
+                          "fs_hz / 2 = %g Hz: every impact interval must span at least two samples",
+                          cfg->impacts.order, fmax, fields, rate, nyq);
+    if (sp->kind == REB_SPEED_SINE && sp->fm_amp_hz != 0.0 && !(sp->fm_rate_hz <= nyq))
+        return reb__error(REB_EINVAL, "generator: fm_rate_hz %g Hz is above fs_hz / 2 = %g Hz (the speed would alias)",
+                          sp->fm_rate_hz, nyq);
+    if (sp->kind == REB_SPEED_RANDOM && sp->random_max_hz > sp->random_min_hz && !(sp->random_bw_hz <= nyq))
+        return reb__error(REB_EINVAL,
+                          "generator: random_bw_hz %g Hz is above fs_hz / 2 = %g Hz (the speed would alias)",
+                          sp->random_bw_hz, nyq);
+    return REB_OK;
+}
+
 int reb_gen_config_validate(const reb_gen_config *cfg)
 {
     assert(cfg);
@@ -120,6 +166,7 @@ int reb_gen_config_validate(const reb_gen_config *cfg)
     if ((rc = reb__impacts_config_check(&cfg->impacts)) != REB_OK) return reb__error_context(rc, "generator: ");
     if ((rc = reb__speed_config_check(&cfg->speed, cfg->duration_s)) != REB_OK)
         return reb__error_context(rc, "generator: ");
+    if ((rc = check_rates(cfg)) != REB_OK) return rc;
     if (cfg->mode != REB_PULSE_PAPER && cfg->mode != REB_PULSE_OVERLAP)
         return reb__error(REB_EINVAL, "generator: unknown pulse mode %d", (int)cfg->mode);
     if (cfg->amp != REB_AMP_FRF && cfg->amp != REB_AMP_NONE && cfg->amp != REB_AMP_POWER)
