@@ -40,7 +40,7 @@ static void help(void)
            "                          Its input files (pulse, speed, background) must be unchanged:\n"
            "                          their SHA-256 is recorded in meta.json and compared (paths\n"
            "                          as recorded: relative ones from the current folder)\n"
-           "  --block N               streaming block in samples [65536]\n"
+           "  --block N               streaming block in samples, 1 .. 4194304 [65536]\n"
            "  --quiet                 print nothing on success\n"
            "  --plot                  also draw the results as PNG and SVG into DIR (see below)\n");
     printf("signal:\n"
@@ -249,10 +249,7 @@ static int parse(int argc, char **argv, gen_params *p, const char **outdir, int 
         case O_FROM: break;
         case O_BLOCK:
             if (cli_parse_size(CMD, name, a, &p->block) != 0) return -1;
-            if (p->block == 0) {
-                cli_error(CMD, "--block must be at least 1 sample");
-                return -1;
-            }
+
             break;
         case O_QUIET: *quiet = 1; break;
         case O_PLOT: *plot = 1; break;
@@ -547,10 +544,10 @@ static int stream(reb_synth *s, reb_outset *set, const gen_params *p, size_t *n_
 
 
     blocks b = {0};
-    b.signal = malloc(p->block * sizeof *b.signal);
-    b.marker = malloc(p->block * sizeof *b.marker);
-    b.speed = malloc(p->block * sizeof *b.speed);
-    b.impacts = malloc(p->block * sizeof *b.impacts);
+    b.signal = calloc(p->block, sizeof *b.signal); /* calloc: the size product is overflow-checked */
+    b.marker = calloc(p->block, sizeof *b.marker);
+    b.speed = calloc(p->block, sizeof *b.speed);
+    b.impacts = calloc(p->block, sizeof *b.impacts);
     if (!b.signal || !b.marker || !b.speed || !b.impacts) {
         blocks_free(&b);
         cli_error(CMD, "out of memory for a block of %zu samples", p->block);
@@ -638,6 +635,11 @@ static int run(gen_params *p, const char *outdir, int quiet, int plot)
     gen_plot gp;
     memset(&gp, 0, sizeof gp);
 
+    /* from the command line or a meta.json alike: 2^61 samples overflowed the block allocation */
+    if (p->block < 1 || p->block > GEN_BLOCK_MAX) {
+        cli_error(CMD, "--block %zu: must be 1 .. %zu samples", p->block, (size_t)GEN_BLOCK_MAX);
+        goto done;
+    }
     char err[512];
     if (gen_params_resolve_order(p, err, sizeof err) != 0) {
         cli_error(CMD, "%s", err);

@@ -11,6 +11,8 @@
 
 #include "rebsim/rebsim.h"
 
+#define GEN_BLOCK_MAX ((size_t)1 << 22) /* samples per streaming block (about 300 MB of buffers) */
+
 typedef struct {
     reb_gen_config cfg;        /* library configuration (speed table pointers filled later) */
     /* base pulse */
@@ -33,7 +35,7 @@ typedef struct {
     double background_fs_hz;   /* for a headerless or one-column background file; 0 = from the file */
     /* output */
     char *format;              /* "wav", "f32", "csv", "mat" */
-    size_t block;              /* streaming block in samples */
+    size_t block;              /* streaming block in samples, 1 .. GEN_BLOCK_MAX */
     int plot;                  /* --plot: the figures are part of the output set (deterministic) */
     /* --from: the "inputs" record of that meta.json (path, bytes, sha256 per input file), minus the
      * inputs named again on the command line; NULL when not reproducing. Owned. */

@@ -35,6 +35,9 @@ refused rpm 5 "impact rate --order x highest shaft speed .*(--rpm + --fm-amp)" g
 refused max_rpm 5 "(--max-rpm)" generate --speed random --max-rpm 1e9
 refused fm_rate 5 "--fm-rate 20000 Hz is above --fs / 2" generate --fm-rate 2e4
 refused order 5 "above --fs / 2" generate --order 1e6
+# a block of 2^61 samples overflowed its allocation (heap corruption, abort)
+refused block 5 "--block 2305843009213693952: must be 1 .. 4194304 samples" generate --block 2305843009213693952
+refused block0 5 "--block.* 1" generate --block 0
 # --- odd messages: a clear range error naming the option and the reason
 refused fs_builtin 5 "--fs: built-in pulse: fs 1000 Hz is outside 1600" generate --fs 1000
 
