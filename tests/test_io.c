@@ -1301,6 +1301,53 @@ static void test_read_npy_claimed_size(void **state)
     expect_error(reb_signal_read(&s, f->path, &o), REB_EFORMAT, "bytes");
 }
 
+/* Found by fuzzing (raw, npy, mat targets): libsamplerate computes in float, so samples beyond
+ * FLT_MAX came back from resample_to_hz as inf/NaN; and DC removal summed values near DBL_MAX
+ * into an infinite mean. Resampling is exact for any finite range now, DC removal refuses what
+ * it cannot represent. */
+static void test_read_huge_values(void **state)
+{
+    fixture *f = *state;
+    enum { N = 400 };
+    unsigned char b[8 * N];
+    double ref[N];
+    for (size_t i = 0; i < N; i++) {
+        ref[i] = 3.7e300 * sin(0.05 * (double)i);
+        memcpy(b + 8 * i, &ref[i], 8); /* little-endian host, as the io module assumes */
+    }
+    put_bytes(at(f, "huge.f64"), b, sizeof b);
+    reb_signal s, t;
+    reb_read_options o = opts_fs(1000);
+    o.resample_to_hz = 2000;
+    assert_int_equal(reb_signal_read(&s, f->path, &o), REB_OK);
+    assert_int_equal(s.n, 2 * N);
+    /* the same signal scaled into the float range resamples to the same shape, scaled back */
+    double small[N];
+    for (size_t i = 0; i < N; i++) small[i] = ref[i] / 3.7e300;
+    double *y;
+    size_t ny;
+    assert_int_equal(reb_resample(small, N, 1000, 2000, &y, &ny), REB_OK);
+    assert_int_equal(ny, s.n);
+    for (size_t i = 0; i < s.n; i++) {
+        if (!isfinite(s.x[i])) fail_msg("resampled sample %zu is %g", i, s.x[i]);
+        assert_near(s.x[i] / 3.7e300, y[i], 1e-6);
+    }
+    free(y);
+    reb_signal_free(&s);
+    /* DC removal: a mean of values near +-DBL_MAX without overflow, and a refusal where the
+     * difference itself does not fit */
+    const double big[4] = {1.5e308, 1.4e308, 1.6e308, 1.5e308};
+    put_bytes(at(f, "dc.f64"), big, sizeof big);
+    o = opts_fs(1000);
+    o.remove_dc = 1;
+    assert_int_equal(reb_signal_read(&t, f->path, &o), REB_OK);
+    assert_near(t.x[1] / 1e307, -1.0, 1e-9);
+    reb_signal_free(&t);
+    const double wide[3] = {1.7e308, -1.7e308, 1.7e308};
+    put_bytes(at(f, "wide.f64"), wide, sizeof wide);
+    expect_error(reb_signal_read(&t, f->path, &o), REB_EFORMAT, "overflow");
+}
+
 /* A small MAT v5 file builder for crafted (lying) files: little-endian, elements appended to buf. */
 typedef struct {
     unsigned char b[8192];
@@ -1473,6 +1520,7 @@ int main(void)
         cmocka_unit_test_setup_teardown(test_read_subnormal_time_step, setup, teardown),
         cmocka_unit_test_setup_teardown(test_read_npy_claimed_size, setup, teardown),
         cmocka_unit_test_setup_teardown(test_read_mat_hostile, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_read_huge_values, setup, teardown),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -124,8 +124,11 @@ void reb_signal_free(reb_signal *s);
  * documents it; it computes in single precision, so relative errors of about 1e-7 are expected).
  * The output is time-aligned with the input (sample k at time k / fs_out_hz) and has
  * ny = round(n * fs_out_hz / fs_in_hz) samples. *y is newly allocated (caller frees with free()).
- * fs_in_hz == fs_out_hz copies. Ratio fs_out/fs_in must lie in [1/256, 256].
- * Returns REB_OK, REB_EINVAL (rates not finite and > 0, ratio out of range, n == 0),
+ * fs_in_hz == fs_out_hz copies. Ratio fs_out/fs_in must lie in [1/256, 256]. Any finite values
+ * (beyond the float range too): the input is scaled by a power of two into the float range and the
+ * output scaled back, exactly.
+ * Returns REB_OK, REB_EINVAL (rates not finite and > 0, ratio out of range, n == 0, a non-finite
+ * sample), REB_ERANGE (the filter's overshoot on samples near DBL_MAX leaves the double range),
  * REB_ENOMEM, REB_EINTERNAL (libsamplerate failed; its message is given). */
 int reb_resample(const double *x, size_t n, double fs_in_hz, double fs_out_hz, double **y, size_t *ny);
 

@@ -359,16 +359,29 @@ int reb_signal_read(reb_signal *out, const char *path, const reb_read_options *o
             return rc;
         }
     if (opt.remove_dc) {
-        /* two-pass mean: the first pass can be off by rounding for long signals with large offset */
+        /* two-pass mean: the first pass can be off by rounding for long signals with large offset;
+         * summed at a power-of-two scale so that values near DBL_MAX cannot overflow the sum */
+        double peak = 0;
+        for (size_t i = 0; i < n; i++)
+            peak = fmax(peak, fabs(x[i]));
+        int e2 = 0;
+        if (peak > 0) (void)frexp(peak, &e2); /* ldexp by e2: a factor 2^e2 itself overflows at 1e308 */
         double m = 0, c = 0;
         for (size_t i = 0; i < n; i++)
-            m += x[i];
+            m += ldexp(x[i], -e2);
         m /= (double)n;
         for (size_t i = 0; i < n; i++)
-            c += x[i] - m;
-        m += c / (double)n;
-        for (size_t i = 0; i < n; i++)
+            c += ldexp(x[i], -e2) - m;
+        m = ldexp(m + c / (double)n, e2);
+        for (size_t i = 0; i < n; i++) {
             x[i] -= m;
+            if (!isfinite(x[i])) {
+                rc = reb__error(REB_EFORMAT, "%s: removing the mean %g makes sample %zu overflow", path, m,
+                                first + i);
+                free(x);
+                return rc;
+            }
+        }
     }
     if (opt.resample_to_hz > 0 && opt.resample_to_hz != fs) {
         double *y;

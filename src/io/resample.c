@@ -23,6 +23,17 @@ int reb_resample(const double *x, size_t n, double fs_in_hz, double fs_out_hz, d
         return reb__error(REB_EINVAL, "resampling %g Hz -> %g Hz: rates must be finite and > 0", fs_in_hz,
                           fs_out_hz);
     if (n == 0) return reb__error(REB_EINVAL, "resampling: no samples");
+    /* libsamplerate computes in float: values beyond FLT_MAX (1e39 in a raw float64 pulse) came
+     * back as inf/NaN, tiny ones as float subnormals. The input is scaled by a power of two that
+     * brings its peak into [0.5, 1) and the output scaled back: exact in both directions, so a
+     * signal that fitted float anyway gives the very same bits. */
+    double peak = 0.0;
+    for (size_t i = 0; i < n; i++) {
+        if (!isfinite(x[i])) return reb__error(REB_EINVAL, "resampling: sample %zu is not finite (%g)", i, x[i]);
+        peak = fmax(peak, fabs(x[i]));
+    }
+    int e2 = 0;
+    if (peak > 0.0) (void)frexp(peak, &e2); /* ldexp by e2, not a factor 2^e2: that overflows at 1e308 */
     const double ratio = fs_out_hz / fs_in_hz;
     if (!src_is_valid_ratio(ratio) || ratio < 1.0 / 256 || ratio > 256)
         return reb__error(REB_EINVAL, "resampling %g Hz -> %g Hz: ratio %g outside [1/256, 256]", fs_in_hz,
@@ -64,7 +75,7 @@ int reb_resample(const double *x, size_t n, double fs_in_hz, double fs_out_hz, d
     for (;;) {
         size_t k = n - pos < REB__SRC_BLOCK ? n - pos : REB__SRC_BLOCK;
         for (size_t i = 0; i < k; i++)
-            fin[i] = (float)x[pos + i];
+            fin[i] = (float)ldexp(x[pos + i], -e2);
         d.data_in = fin;
         d.input_frames = (long)k;
         d.end_of_input = pos + k == n;
@@ -73,8 +84,15 @@ int reb_resample(const double *x, size_t n, double fs_in_hz, double fs_out_hz, d
             rc = reb__error(REB_EINTERNAL, "libsamplerate: %s", src_strerror(err));
             goto done;
         }
-        for (long i = 0; i < d.output_frames_gen && got < target; i++)
-            out[got++] = (double)fout[i];
+        for (long i = 0; i < d.output_frames_gen && got < target; i++) {
+            out[got] = ldexp((double)fout[i], e2);
+            if (!isfinite(out[got])) {
+                rc = reb__error(REB_ERANGE, "resampling: output sample %zu exceeds the range of a double (the "
+                                "filter's overshoot on samples near %g)", got, peak);
+                goto done;
+            }
+            got++;
+        }
         pos += (size_t)d.input_frames_used;
         if (d.end_of_input && d.input_frames_used == (long)k && d.output_frames_gen == 0) break;
         if (got == target) break;
