@@ -38,6 +38,17 @@ if(REB_SANITIZE)
   add_link_options(-fsanitize=address,undefined,float-cast-overflow)
 endif()
 
+option(REB_FUZZ "Build the libFuzzer targets of fuzz/ (clang only; ASan + UBSan; make fuzz)" OFF)
+if(REB_FUZZ)
+  if(NOT CMAKE_C_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "REB_FUZZ needs clang (make fuzz configures CC=clang-14)")
+  endif()
+  # everything instrumented for coverage and checked; -fsanitize=fuzzer only on the fuzz programs
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined,float-cast-overflow -fno-sanitize-recover=all
+                      -fno-omit-frame-pointer -g)
+  add_link_options(-fsanitize=address,undefined,float-cast-overflow)
+endif()
+
 # POSIX interfaces (mkstemp, rename, fsync) are used in io/; declare them explicitly under C11.
 add_compile_definitions(_POSIX_C_SOURCE=200809L REB_VERSION="${PROJECT_VERSION}")
 
@@ -131,6 +142,31 @@ if(BUILD_TESTING)
     add_test(NAME ${name} COMMAND sh ${src} $<TARGET_FILE:rebsim_cli>)
     set_tests_properties(${name} PROPERTIES
       ENVIRONMENT "REB_DATA_DIR=${REB_DATA_DIR};REB_TMP=${CMAKE_BINARY_DIR}/testtmp" SKIP_RETURN_CODE 77)
+  endforeach()
+endif()
+
+# --- fuzz targets (fuzz/targets.c): the regression replay in every build (tests/fuzz/<target>/ are
+#     inputs that once crashed or hung a target), the libFuzzer programs with REB_FUZZ (make fuzz)
+set(REB_FUZZ_TARGETS audio raw text speed mat npy spec meta)
+set(REB_FUZZ_COMMON fuzz/targets.c cli/gen_params.c)
+add_executable(fuzz_replay fuzz/replay.c ${REB_FUZZ_COMMON})
+target_include_directories(fuzz_replay PRIVATE ${CMAKE_SOURCE_DIR}/src ${CMAKE_SOURCE_DIR}/cli)
+target_compile_options(fuzz_replay PRIVATE ${REB_WARNINGS})
+target_link_libraries(fuzz_replay PRIVATE rebsim_static)
+if(BUILD_TESTING)
+  add_test(NAME fuzz_regression COMMAND fuzz_replay --all ${CMAKE_SOURCE_DIR}/tests/fuzz)
+  set_tests_properties(fuzz_regression PROPERTIES ENVIRONMENT "TMPDIR=${CMAKE_BINARY_DIR}/testtmp")
+endif()
+if(REB_FUZZ)
+  add_custom_target(fuzzers)
+  foreach(t ${REB_FUZZ_TARGETS})
+    add_executable(fuzz_${t} fuzz/libfuzzer.c ${REB_FUZZ_COMMON})
+    target_include_directories(fuzz_${t} PRIVATE ${CMAKE_SOURCE_DIR}/src ${CMAKE_SOURCE_DIR}/cli)
+    target_compile_options(fuzz_${t} PRIVATE ${REB_WARNINGS})
+    target_compile_definitions(fuzz_${t} PRIVATE REB_FUZZ_TARGET=${t})
+    target_link_options(fuzz_${t} PRIVATE -fsanitize=fuzzer)
+    target_link_libraries(fuzz_${t} PRIVATE rebsim_static)
+    add_dependencies(fuzzers fuzz_${t})
   endforeach()
 endif()
 

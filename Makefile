@@ -1,12 +1,16 @@
 # rebsim top-level convenience targets. Each one installs missing Debian packages first.
 #   make demo   run the main job on the built-in default: rebsim paper -> out/paper/
 #   make test   build with -Werror and run all tests, then again under ASan + UBSan
+#   make fuzz   build the libFuzzer targets of fuzz/ with clang (ASan + UBSan) and their seed corpora
+#   make fuzz-smoke   run every fuzz target for FUZZ_SECONDS (60) seconds, one after the other
 JOBS ?= 2
 BUILD ?= build
 ASAN_BUILD ?= build-asan
+FUZZ_BUILD ?= build-fuzz
+FUZZ_SECONDS ?= 60
 OUT ?= out/paper
 
-.PHONY: all deps build demo test test-release test-asan bench clean
+.PHONY: all deps build demo test test-release test-asan bench clean fuzz fuzz-smoke
 
 all: build
 
@@ -35,9 +39,18 @@ test-asan: deps
 
 test: test-release test-asan
 
+fuzz:
+	@sh scripts/install-deps.sh --fuzz
+	CC=clang-14 cmake -S . -B $(FUZZ_BUILD) -DCMAKE_BUILD_TYPE=RelWithDebInfo -DREB_FUZZ=ON -DBUILD_TESTING=OFF > /dev/null
+	cmake --build $(FUZZ_BUILD) -j $(JOBS) --target fuzzers rebsim_cli fuzz_replay
+	sh fuzz/make-seeds.sh $(FUZZ_BUILD)/rebsim $(FUZZ_BUILD)/seeds
+
+fuzz-smoke: fuzz
+	sh fuzz/run.sh $(FUZZ_BUILD) time $(FUZZ_SECONDS)
+
 bench: build
 	cmake --build $(BUILD) --target benchmarks -j $(JOBS)
 	sh bench/run.sh $(BUILD)
 
 clean:
-	rm -rf $(BUILD) $(ASAN_BUILD) out
+	rm -rf $(BUILD) $(ASAN_BUILD) $(FUZZ_BUILD) out

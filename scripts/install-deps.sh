@@ -2,9 +2,11 @@
 # Install the Debian packages rebsim needs to build, test and draw, when missing.
 # Used by every top-level make target; safe to run again (it does nothing when all are present).
 set -eu
+# Usage: sh scripts/install-deps.sh [--fuzz]   (--fuzz: also clang and its libFuzzer runtime, for make fuzz)
 PKGS="cmake make gcc pkg-config libfftw3-dev libsndfile1-dev libgsl-dev libmatio-dev \
 libplplot-dev plplot-driver-cairo libjansson-dev libcmocka-dev libsamplerate0-dev \
 libmp3lame-dev libhdf5-dev zlib1g-dev hdf5-tools python3 python3-h5py libopenmpi-dev openmpi-bin"
+[ "${1:-}" = "--fuzz" ] && PKGS="$PKGS clang-14 libclang-rt-14-dev"
 missing=""
 for p in $PKGS; do
   if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed"; then
