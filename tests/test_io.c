@@ -1348,6 +1348,30 @@ static void test_read_huge_values(void **state)
     expect_error(reb_signal_read(&t, f->path, &o), REB_EFORMAT, "overflow");
 }
 
+/* Found by the text fuzz target: a line '" "' was a table row of zero columns, and a whole-line
+ * trim took the outer quotes of '"t","x"' so that its header read t" and "x (the time column
+ * not recognised). Quotes belong to the cells. */
+static void test_text_quoted_cells(void **state)
+{
+    fixture *f = *state;
+    reb_table t;
+    put_text(at(f, "q.csv"), "\"t\",\"x\"\n0,1\n0.5,2\n");
+    assert_int_equal(reb_table_read(&t, f->path), REB_OK);
+    assert_string_equal(t.names[0], "t");
+    assert_string_equal(t.names[1], "x");
+    reb_table_free(&t);
+    reb_signal s;
+    assert_int_equal(reb_signal_read(&s, f->path, NULL), REB_OK); /* time column: fs from it */
+    assert_true(s.fs_hz == 2.0 && s.n == 2);
+    reb_signal_free(&s);
+    put_text(at(f, "blank.csv"), "\" \"\n");
+    expect_error(reb_table_read(&t, f->path), REB_ENODATA, NULL);
+    put_text(at(f, "blank2.csv"), "\"\"\n3\n4\n");
+    assert_int_equal(reb_table_read(&t, f->path), REB_OK);
+    assert_true(t.n_cols == 1 && t.n_rows == 2 && t.data[1] == 4);
+    reb_table_free(&t);
+}
+
 /* A small MAT v5 file builder for crafted (lying) files: little-endian, elements appended to buf. */
 typedef struct {
     unsigned char b[8192];
@@ -1521,6 +1545,7 @@ int main(void)
         cmocka_unit_test_setup_teardown(test_read_npy_claimed_size, setup, teardown),
         cmocka_unit_test_setup_teardown(test_read_mat_hostile, setup, teardown),
         cmocka_unit_test_setup_teardown(test_read_huge_values, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_text_quoted_cells, setup, teardown),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

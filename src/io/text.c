@@ -13,13 +13,21 @@
 
 #define REB__WS " \t\v\f"
 
-static char *reb__trim(char *s)
+static char *reb__trim_blanks(char *s)
 {
     while (*s && strchr(REB__WS, *s))
         s++;
     size_t n = strlen(s);
     while (n > 0 && strchr(REB__WS, s[n - 1]))
         s[--n] = '\0';
+    return s;
+}
+
+/* A cell: blanks trimmed, then one pair of surrounding double quotes. */
+static char *reb__trim(char *s)
+{
+    s = reb__trim_blanks(s);
+    size_t n = strlen(s);
     /* "name" -> name: CSV writers often quote every field */
     if (n >= 2 && s[0] == '"' && s[n - 1] == '"') {
         s[n - 1] = '\0';
@@ -114,11 +122,14 @@ int reb__table_read_lines(reb_table *out, const char *path, size_t **line_of_row
         char *hash = strchr(s, '#');
         if (hash) *hash = '\0';
         s[strcspn(s, "\r\n")] = '\0';
-        s = reb__trim(s);
+        /* blanks only: quotes belong to the cells ('"t","x"' lost its outer quotes to a whole-line
+         * trim and read as the names t" and "x) */
+        s = reb__trim_blanks(s);
         if (*s == '\0') continue;
         if (!have_first) delim = strchr(s, ';') ? ';' : strchr(s, ',') ? ',' : strchr(s, '\t') ? '\t' : 0;
         rc = reb__split(s, delim, &cells, &n_cells, &cells_cap);
         if (rc) goto done;
+        if (n_cells == 0) continue; /* nothing but blanks between quotes: as a blank line */
         if (!have_first) {
             have_first = 1;
             n_cols = n_cells;
