@@ -35,6 +35,18 @@ int cli_lib_error(const char *cmd, const char *what, int code);
  * --channel). */
 int cli_check_mono(const char *cmd, const char *path, const reb_read_options *o);
 
+/* SIGINT and SIGTERM for commands that poll for them (generate, dataset): the handler only records
+ * the signal, so that the command stops at the next block or chunk and unwinds normally (its output
+ * set removes every temporary); a second signal ends the program at once. cli_interrupted() is the
+ * signal received (0 = none), also as a reb_cancel_fn (cli_cancel). cli_interrupt_finish() (at the
+ * end of main) ends the program by the signal received, after the cleanup, so that the parent sees
+ * how it ended (exit status 128 + signal in a shell). */
+void cli_interrupt_install(void);
+int cli_interrupted(void);
+int cli_cancel(void *unused);
+const char *cli_signal_name(int sig);
+void cli_interrupt_finish(void);
+
 /* Strict number parsing: the whole string must be a finite number. 0 on success, -1 on error
  * (message printed, naming the option). */
 int cli_parse_double(const char *cmd, const char *opt, const char *s, double *out);

@@ -4,6 +4,7 @@
 
 #include <errno.h>
 #include <math.h>
+#include <signal.h>
 #include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -26,6 +27,56 @@ int cli_lib_error(const char *cmd, const char *what, int code)
     const char *detail = reb_last_error();
     cli_error(cmd, "%s: %s", what, detail[0] ? detail : reb_strerror(code));
     return REB_EXIT_FAIL;
+}
+
+static volatile sig_atomic_t cli_signal_seen = 0;
+
+static void cli_on_signal(int sig)
+{
+    if (cli_signal_seen) { /* asked twice: stop now */
+        signal(sig, SIG_DFL);
+        raise(sig);
+        return;
+    }
+    cli_signal_seen = sig;
+}
+
+void cli_interrupt_install(void)
+{
+    struct sigaction sa;
+    memset(&sa, 0, sizeof sa);
+    sa.sa_handler = cli_on_signal;
+    sigemptyset(&sa.sa_mask);
+    sa.sa_flags = SA_RESTART; /* system calls go on; the command checks the flag between blocks */
+    const int sigs[2] = {SIGINT, SIGTERM};
+    for (int k = 0; k < 2; k++) {
+        /* a signal the parent set to be ignored (a background job of a shell script, nohup) stays so */
+        struct sigaction old;
+        if (sigaction(sigs[k], NULL, &old) == 0 && old.sa_handler == SIG_IGN) continue;
+        sigaction(sigs[k], &sa, NULL);
+    }
+}
+
+int cli_interrupted(void) { return (int)cli_signal_seen; }
+
+int cli_cancel(void *unused)
+{
+    (void)unused;
+    return cli_signal_seen != 0;
+}
+
+const char *cli_signal_name(int sig)
+{
+    return sig == SIGINT ? "SIGINT" : sig == SIGTERM ? "SIGTERM" : "a signal";
+}
+
+void cli_interrupt_finish(void)
+{
+    int sig = (int)cli_signal_seen;
+    if (!sig) return;
+    fflush(NULL);
+    signal(sig, SIG_DFL);
+    raise(sig);
 }
 
 int cli_check_mono(const char *cmd, const char *path, const reb_read_options *read_options)

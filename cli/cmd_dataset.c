@@ -44,7 +44,7 @@ static void help(void)
            "A run-to-failure spec writes OUT/run.h5 and OUT/windows.csv instead, streamed by ONE process\n"
            "(rank 0 under mpirun; the other ranks only wait) in one go: it is NOT resumable and not split\n"
            "(no --resume, --shard, --only, --wav). A killed run leaves no run.h5 (at most a temporary\n"
-           "OUT/.run.h5.tmp-PID to delete) and must be started again.\n\n"
+           "OUT/.run.h5.tmp-PID-hdf5ds, removed by the next run) and must be started again.\n\n"
            "options:\n"
            "  -o, --output OUT   output folder (created; its parent must exist)\n"
            "  --threads N        generator threads (default: online CPUs, here %ld)\n"
@@ -234,11 +234,11 @@ static int write_wavs(const reb_dataset_spec *spec, const char *dir, size_t k, s
     reb_dataset_shard_range(spec, k, n, &c0, &c1);
     DIR *d = resume ? opendir(path) : NULL;
     for (struct dirent *e; d && (e = readdir(d)) != NULL;) {
-        /* A kill while a WAV was written leaves ".example-IIIIIIII.wav.tmp-XXXXXX" (the writer's
+        /* A kill while a WAV was written leaves ".example-IIIIIIII.wav.tmp-PID-XXXXXX" (the writer's
          * temporary): --resume removes those of this shard's examples. */
         unsigned long long i;
         int end = 0;
-        if (sscanf(e->d_name, ".example-%llu.wav.tmp-%*6[A-Za-z0-9]%n", &i, &end) == 1 && end > 0 &&
+        if (sscanf(e->d_name, ".example-%llu.wav.tmp-%*u-%*6[A-Za-z0-9]%n", &i, &end) == 1 && end > 0 &&
             e->d_name[end] == '\0' && i >= c0 * M && i < c1 * M) {
             char stale[4096 + 300];
             snprintf(stale, sizeof stale, "%s/%s", path, e->d_name);
@@ -249,6 +249,11 @@ static int write_wavs(const reb_dataset_spec *spec, const char *dir, size_t k, s
     for (size_t i = c0 * M; i < c1 * M && i < total; i++) {
         float *x;
         size_t ns;
+        if (cli_interrupted()) {
+            cli_error(CMD, "--wav: interrupted by %s after example %zu (every WAV written is complete; continue "
+                      "with --resume)", cli_signal_name(cli_interrupted()), i);
+            return REB_EXIT_FAIL;
+        }
         reb_ds_params p;
         uint64_t sum = 0;
         int rc = reb_dataset_read_example(spec, dir, i, &x, &ns, &p, &sum);
@@ -264,6 +269,14 @@ static int write_wavs(const reb_dataset_spec *spec, const char *dir, size_t k, s
         if (ex_code != REB_EXIT_OK) return ex_code;
     }
     return REB_EXIT_OK;
+}
+
+/* A failed run's line; a run stopped by SIGINT/SIGTERM says so. */
+static int run_error(const char *what, int rc)
+{
+    if (rc != REB_ECANCELED) return cli_lib_error(CMD, what, rc);
+    cli_error(CMD, "interrupted by %s: %s", cli_signal_name(cli_interrupted()), reb_last_error());
+    return REB_EXIT_FAIL;
 }
 
 int cmd_dataset(int argc, char **argv)
@@ -405,8 +418,8 @@ int cmd_dataset(int argc, char **argv)
 
     if (reb_dataset_spec_is_rtf(spec)) {
         pg.what = "samples";
-        rc = rank == 0 ? reb_dataset_rtf_run(spec, out, on_progress, &pg) : REB_OK;
-        if (rc) exit_code = cli_lib_error(CMD, "run to failure", rc);
+        rc = rank == 0 ? reb_dataset_rtf_run(spec, out, on_progress, &pg, cli_cancel, NULL) : REB_OK;
+        if (rc) exit_code = run_error("run to failure", rc);
         else if (!quiet && rank == 0) printf("wrote %s/run.h5 and %s/windows.csv\n", out, out);
     } else {
         reb_dataset_run_config cfg = reb_dataset_run_config_default(out);
@@ -416,9 +429,11 @@ int cmd_dataset(int argc, char **argv)
         cfg.resume = resume;
         cfg.progress = on_progress;
         cfg.progress_user = &pg;
+        cfg.cancel = cli_cancel; /* SIGINT/SIGTERM: stop after the chunk being written */
+        cfg.cancel_user = NULL;
         size_t before = 0;
         rc = reb_dataset_run(spec, &cfg, &before);
-        if (rc) exit_code = cli_lib_error(CMD, "run", rc);
+        if (rc) exit_code = run_error("run", rc);
         if (!rc && wav) exit_code = write_wavs(spec, out, shard_k, shard_n, resume);
         int all_ok = exit_code == REB_EXIT_OK;
 #ifdef REB_HAVE_MPI

@@ -10,16 +10,17 @@ typedef struct {
     const char *name;
     int (*run)(int argc, char **argv);
     const char *summary;
+    int polls_signals; /* stops cleanly on SIGINT/SIGTERM (cli_interrupted); the others die by them */
 } command;
 
 static const command commands[] = {
-    {"generate", cmd_generate, "make a hybrid bearing-fault signal with ground truth (Sec. 2)"},
-    {"bearing", cmd_bearing, "print characteristic orders and frequencies of a bearing"},
-    {"analyze", cmd_analyze, "spectrum, envelope, markers, order tracking of a signal (Sec. 3)"},
-    {"pulse", cmd_pulse, "select, inspect and trim a base pulse from hammer hits (Sec. 2.2)"},
-    {"paper", cmd_paper, "reproduce the paper's case study: every figure and a report"},
-    {"dataset", cmd_dataset, "labelled datasets at scale: threads, MPI, HDF5, resumable"},
-    {NULL, NULL, NULL},
+    {"generate", cmd_generate, "make a hybrid bearing-fault signal with ground truth (Sec. 2)", 1},
+    {"bearing", cmd_bearing, "print characteristic orders and frequencies of a bearing", 0},
+    {"analyze", cmd_analyze, "spectrum, envelope, markers, order tracking of a signal (Sec. 3)", 0},
+    {"pulse", cmd_pulse, "select, inspect and trim a base pulse from hammer hits (Sec. 2.2)", 0},
+    {"paper", cmd_paper, "reproduce the paper's case study: every figure and a report", 0},
+    {"dataset", cmd_dataset, "labelled datasets at scale: threads, MPI, HDF5, resumable", 1},
+    {NULL, NULL, NULL, 0},
 };
 
 static void usage(FILE *f)
@@ -46,7 +47,12 @@ int main(int argc, char **argv)
         return REB_EXIT_OK;
     }
     for (const command *c = commands; c->name; c++)
-        if (strcmp(argv[1], c->name) == 0) return c->run(argc - 1, argv + 1);
+        if (strcmp(argv[1], c->name) == 0) {
+            if (c->polls_signals) cli_interrupt_install();
+            int status = c->run(argc - 1, argv + 1);
+            cli_interrupt_finish(); /* after the command unwound: end by the signal it received */
+            return status;
+        }
     cli_error(NULL, "unknown command '%s' (see 'rebsim --help')", argv[1]);
     return REB_EXIT_USAGE;
 }

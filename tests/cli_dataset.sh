@@ -115,11 +115,11 @@ REB_DATASET_TEST_KILL_AFTER=4 "$R" dataset "$T/spec.json" -o "$T/k" --threads 2 
 rc=$?
 [ "$rc" -eq 137 ] || fail "kill hook: rc $rc, want 137 (SIGKILL)"
 [ -e "$T/k/manifest.csv" ] && fail "a killed run left a manifest"
-: > "$T/k/.data-000003.h5.tmp-424242" # what a kill inside an HDF5 write leaves
+: > "$T/k/.data-000003.h5.tmp-424242-hdf5ds" # what a kill inside an HDF5 write leaves
 "$R" dataset "$T/spec.json" -o "$T/k" --quiet > /dev/null 2> "$T/k.err" && fail "rerun without --resume accepted"
 grep -q -- "--resume" "$T/k.err" || fail "no --resume hint: $(cat "$T/k.err")"
 "$R" dataset "$T/spec.json" -o "$T/k" --resume --quiet || fail "resume"
-[ -e "$T/k/.data-000003.h5.tmp-424242" ] && fail "stale temporary kept"
+[ -e "$T/k/.data-000003.h5.tmp-424242-hdf5ds" ] && fail "stale temporary kept"
 same=1
 for f in "$T"/t1/*; do cmp -s "$f" "$T/k/$(basename "$f")" || { same=0; fail "resumed $(basename "$f") differs"; }; done
 [ "$same" -eq 1 ] && ok "SIGKILLed + resumed = uninterrupted, byte for byte"
@@ -252,9 +252,9 @@ fi
 [ "$(ls "$T/w/wav" | wc -l)" -eq "$N" ] || fail "--wav: $(ls "$T/w/wav" | wc -l) files"
 ls -a "$T/w/wav" | grep -q tmp && fail "--wav left a temporary"
 # what a kill while writing a WAV leaves: --resume removes it and rewrites the WAVs
-: > "$T/w/wav/.example-00000003.wav.tmp-Ab12xY"
+: > "$T/w/wav/.example-00000003.wav.tmp-4194303-Ab12xY"
 "$R" dataset "$T/spec.json" -o "$T/w" --wav --resume --quiet || fail "--wav --resume"
-[ -e "$T/w/wav/.example-00000003.wav.tmp-Ab12xY" ] && fail "--wav --resume kept a stale WAV temporary"
+[ -e "$T/w/wav/.example-00000003.wav.tmp-4194303-Ab12xY" ] && fail "--wav --resume kept a stale WAV temporary"
 [ "$(ls "$T/w/wav" | wc -l)" -eq "$N" ] || fail "--wav --resume: $(ls "$T/w/wav" | wc -l) files"
 # read back from the chunk file (after the run) = regenerated alone (--only): the same WAV bytes
 "$R" dataset "$T/spec.json" --only 5 -o "$T/only5.wav" > /dev/null || fail "--only -o .wav"

@@ -41,5 +41,115 @@ refused block0 5 "--block.* 1" generate --block 0
 # --- odd messages: a clear range error naming the option and the reason
 refused fs_builtin 5 "--fs: built-in pulse: fs 1000 Hz is outside 1600" generate --fs 1000
 
+# --- interrupted runs and two writers (issue 14 items 5 and 7)
+# wait_tmp DIR: until a rebsim temporary appears in DIR (at most 10 s)
+wait_tmp() {
+  k=0
+  while [ $k -lt 200 ]; do
+    ls -A "$1" 2>/dev/null | grep -q '\.tmp-' && return 0
+    sleep 0.05
+    k=$((k + 1))
+  done
+  return 1
+}
+has_tmp() { ls -A "$1" 2>/dev/null | grep -q '\.tmp-'; }
+
+# SIGINT / SIGTERM during a long generate: it stops at the next block, removes its temporaries,
+# says so in one line and ends by the signal (128 + n); nothing is left in the folder
+for sn in INT:2 TERM:15; do
+  sig=${sn%:*}
+  d="$tmp/sig_$sig"
+  mkdir -p "$d"
+  # a shell starts background jobs with SIGINT ignored, and rebsim keeps an ignored signal ignored:
+  # env restores the default, as for a program started from a terminal
+  env --default-signal=INT,TERM "$REB" generate --duration 3600 --format f32 -o "$d" > "$tmp/sig.out" 2> "$tmp/sig.err" &
+  pid=$!
+  if ! wait_tmp "$d"; then bad "SIG$sig: no temporary appeared"; kill -9 $pid; wait $pid; continue; fi
+  kill -$sig $pid
+  wait $pid
+  rc=$?
+  want=$((128 + ${sn#*:}))
+  [ $rc -eq $want ] && ok || bad "SIG$sig: exit $rc, expected $want (ended by the signal)"
+  [ -z "$(ls -A "$d")" ] && ok || bad "SIG$sig: left $(ls -A "$d" | tr '\n' ' ')"
+  [ "$(wc -l < "$tmp/sig.err")" -eq 1 ] && grep -q "interrupted by SIG$sig: nothing written" "$tmp/sig.err" && ok \
+    || bad "SIG$sig: message: $(cat "$tmp/sig.err")"
+done
+
+# SIGKILL cannot be caught: its temporaries stay, and the next run into the folder removes them
+d="$tmp/kill9"
+mkdir -p "$d"
+"$REB" generate --duration 3600 --format f32 -o "$d" > /dev/null 2>&1 &
+pid=$!
+wait_tmp "$d" || bad "SIGKILL: no temporary appeared"
+kill -9 $pid
+wait $pid 2> /dev/null
+has_tmp "$d" && ok || bad "SIGKILL: nothing left to clean (test broken)"
+"$REB" generate --duration 0.05 -o "$d" --quiet || bad "run after SIGKILL failed"
+has_tmp "$d" && bad "temporaries of the killed run are still there: $(ls -A "$d" | tr '\n' ' ')" || ok
+[ -s "$d/meta.json" ] && ok || bad "run after SIGKILL wrote no meta.json"
+
+# two writers into one folder: the second is refused with one line while the first runs
+d="$tmp/lock"
+mkdir -p "$d"
+env --default-signal=INT,TERM "$REB" generate --duration 3600 --format f32 -o "$d" > /dev/null 2>&1 &
+pid=$!
+wait_tmp "$d" || bad "lock: no temporary appeared"
+"$REB" generate --duration 0.05 -o "$d" > "$tmp/lock.out" 2> "$tmp/lock.err"
+rc=$?
+[ $rc -ne 0 ] && [ "$(wc -l < "$tmp/lock.err")" -eq 1 ] && grep -q "is in use by another rebsim run" "$tmp/lock.err" && ok \
+  || bad "second generate into a busy folder: exit $rc: $(cat "$tmp/lock.err")"
+[ -e "$d/meta.json" ] && bad "the refused run wrote meta.json" || ok
+kill -INT $pid
+wait $pid 2> /dev/null
+
+# two datasets of different specs into one folder, started together: one wins, the other is
+# refused (it used to exit 0 with its dataset replaced); the folder verifies as the winner's
+spec() { printf '{"seed": %s, "chunk_examples": 1, "params": {"duration_s": 0.3}, "classes": [{"fault": "outer", "order": 3.58, "examples": 4}]}\n' "$1" > "$2"; }
+spec 11 "$tmp/specA.json"
+spec 22 "$tmp/specB.json"
+for trial in 1 2 3; do
+  d="$tmp/race$trial"
+  "$REB" dataset "$tmp/specA.json" -o "$d" --threads 1 --quiet > /dev/null 2> "$tmp/ra.err" &
+  pa=$!
+  "$REB" dataset "$tmp/specB.json" -o "$d" --threads 1 --quiet > /dev/null 2> "$tmp/rb.err" &
+  pb=$!
+  wait $pa; ra=$?
+  wait $pb; rb=$?
+  if [ $ra -eq 0 ] && [ $rb -eq 0 ]; then bad "race $trial: both datasets exited 0 into one folder"; continue; fi
+  if [ $ra -ne 0 ] && [ $rb -ne 0 ]; then bad "race $trial: both failed: $(cat "$tmp/ra.err" "$tmp/rb.err")"; continue; fi
+  loser=$tmp/ra.err; [ $ra -eq 0 ] && loser=$tmp/rb.err
+  [ "$(wc -l < "$loser")" -eq 1 ] && grep -q "different spec\|in use by another rebsim run" "$loser" && ok \
+    || bad "race $trial: loser's message: $(cat "$loser")"
+  "$REB" dataset --verify "$d" > /dev/null 2>&1 && ok || bad "race $trial: the winner's dataset does not verify"
+done
+# the shards of one dataset still run together (a shared lock)
+d="$tmp/shards"
+"$REB" dataset "$tmp/specA.json" -o "$d" --shard 1/2 --threads 1 --quiet > /dev/null 2> "$tmp/s1.err" &
+p1=$!
+"$REB" dataset "$tmp/specA.json" -o "$d" --shard 2/2 --threads 1 --quiet > /dev/null 2> "$tmp/s2.err" &
+p2=$!
+wait $p1; r1=$?
+wait $p2; r2=$?
+[ $r1 -eq 0 ] && [ $r2 -eq 0 ] && ok || bad "two shards together: exit $r1/$r2: $(cat "$tmp/s1.err" "$tmp/s2.err")"
+"$REB" dataset "$tmp/specA.json" -o "$d" --resume --quiet > /dev/null 2>&1 # writes the manifest if a race left it
+"$REB" dataset --verify "$d" > /dev/null 2>&1 && ok || bad "two shards together: the dataset does not verify"
+
+# SIGINT during a dataset: it stops after the chunk being written, keeps the finished chunks,
+# removes its temporaries; --resume completes it and it verifies
+printf '{"seed": 5, "chunk_examples": 1, "params": {"duration_s": 4}, "classes": [{"fault": "inner", "order": 5.4, "examples": 40}]}\n' > "$tmp/long.json"
+d="$tmp/dsint"
+env --default-signal=INT,TERM "$REB" dataset "$tmp/long.json" -o "$d" --threads 1 --quiet > /dev/null 2> "$tmp/dsint.err" &
+pid=$!
+k=0
+while [ $k -lt 400 ] && [ ! -e "$d/data-000000.h5" ]; do sleep 0.05; k=$((k + 1)); done
+kill -INT $pid
+wait $pid
+rc=$?
+[ $rc -eq 130 ] && ok || bad "dataset SIGINT: exit $rc (expected 130): $(cat "$tmp/dsint.err")"
+grep -q "interrupted by SIGINT" "$tmp/dsint.err" && ok || bad "dataset SIGINT: message: $(cat "$tmp/dsint.err")"
+has_tmp "$d" && bad "dataset SIGINT left temporaries: $(ls -A "$d" | tr '\n' ' ')" || ok
+"$REB" dataset "$tmp/long.json" -o "$d" --resume --quiet > /dev/null 2>&1 && "$REB" dataset --verify "$d" > /dev/null 2>&1 \
+  && ok || bad "dataset after SIGINT: --resume and --verify failed"
+
 echo "cli_hostile: $pass passed"
 exit $fail

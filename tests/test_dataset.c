@@ -6,6 +6,7 @@
 #include <stddef.h>
 #include <stdint.h>
 #include <cmocka.h>
+#include <dirent.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -315,6 +316,56 @@ static void run_into(const reb_dataset_spec *s, const char *dir, size_t threads,
     assert_int_equal(rc, REB_OK);
 }
 
+/* Cancellation (issue 14: SIGINT/SIGTERM): the cancel callback stops a run between chunks with
+ * REB_ECANCELED, the finished chunk files stay (a resume completes the set), no temporary is left;
+ * a run to failure stops at a block and removes its temporary. */
+static int cancel_after(void *user)
+{
+    int *calls = user;
+    return ++*calls > 3;
+}
+
+static void test_run_cancel(void **state)
+{
+    (void)state;
+    reb_dataset_spec *s = parse_ok(spec_gen);
+    char *d = test_mkdtemp("dscancel");
+    reb_dataset_run_config c = reb_dataset_run_config_default(d);
+    int calls = 0;
+    c.cancel = cancel_after;
+    c.cancel_user = &calls;
+    reb_clear_error();
+    assert_int_equal(reb_dataset_run(s, &c, NULL), REB_ECANCELED);
+    assert_non_null(strstr(reb_last_error(), "--resume"));
+    assert_true(test_dir_count(d) < 1 + reb_dataset_spec_n_chunks(s)); /* spec.json and some chunks */
+    DIR *dir = opendir(d);
+    for (struct dirent *e; dir && (e = readdir(dir));)
+        if (strstr(e->d_name, ".tmp-")) fail_msg("temporary %s left by a cancelled run", e->d_name);
+    if (dir) closedir(dir);
+    c.cancel = NULL;
+    c.resume = 1;
+    assert_int_equal(reb_dataset_run(s, &c, NULL), REB_OK);
+    int complete = 0;
+    assert_int_equal(reb_dataset_write_manifest(s, d, &complete), REB_OK);
+    assert_int_equal(complete, 1);
+    reb_dataset_verify_report r;
+    assert_int_equal(reb_dataset_verify(d, &r), REB_OK);
+    assert_int_equal(r.found, r.expected);
+    assert_int_equal(r.bad_checksum + r.manifest_bad + r.missing_chunks, 0);
+    test_rmtree(d);
+    free(d);
+    reb_dataset_spec_destroy(s);
+    s = parse_ok("{\"seed\": 3, \"run_to_failure\": {\"duration_s\": 1.5, \"window_s\": 0.5, \"block_s\": 0.1,"
+                 " \"law\": \"linear\", \"severity_start\": 0.25, \"fault\": \"outer\", \"order\": 3.5848}}");
+    d = test_mkdtemp("dsrtfcancel");
+    calls = 0;
+    assert_int_equal(reb_dataset_rtf_run(s, d, NULL, NULL, cancel_after, &calls), REB_ECANCELED);
+    assert_int_equal(test_dir_count(d), 0);
+    test_rmtree(d);
+    free(d);
+    reb_dataset_spec_destroy(s);
+}
+
 static void test_run_threads_verify(void **state)
 {
     (void)state;
@@ -481,7 +532,7 @@ static void test_rtf_run(void **state)
                                    " \"steps\": [[1.0, 1.0]], \"fault\": \"outer\", \"order\": 3.5848,"
                                    " \"params\": {\"speed\": \"constant\", \"shaft_hz\": 29.95, \"jitter\": 0}}}");
     char *d = test_mkdtemp("dsrtf");
-    assert_int_equal(reb_dataset_rtf_run(s, d, NULL, NULL), REB_OK);
+    assert_int_equal(reb_dataset_rtf_run(s, d, NULL, NULL, NULL, NULL), REB_OK);
     char path[512];
     snprintf(path, sizeof path, "%s/windows.csv", d);
     FILE *f = fopen(path, "r");
@@ -503,10 +554,10 @@ static void test_rtf_run(void **state)
     /* No noise, periodic impacts: the rms scales with the severity (4x), to within the pulse
      * content that spills across window edges (a few %). */
     assert_true(fabs(rms[2] / rms[1] - 4.0) < 0.2);
-    assert_int_equal(reb_dataset_rtf_run(s, "/nonexistent/dir/x", NULL, NULL), REB_EIO);
+    assert_int_equal(reb_dataset_rtf_run(s, "/nonexistent/dir/x", NULL, NULL, NULL, NULL), REB_EIO);
     reb_dataset_spec_destroy(s);
     s = parse_ok(spec_gen);
-    assert_int_equal(reb_dataset_rtf_run(s, d, NULL, NULL), REB_EINVAL);
+    assert_int_equal(reb_dataset_rtf_run(s, d, NULL, NULL, NULL, NULL), REB_EINVAL);
     reb_dataset_spec_destroy(s);
     test_rmtree(d);
     free(d);
@@ -606,6 +657,7 @@ int main(void)
         cmocka_unit_test(test_distributions),   cmocka_unit_test(test_bad_specs),
         cmocka_unit_test(test_rtf_severity),    cmocka_unit_test(test_generate_physics),
         cmocka_unit_test(test_run_threads_verify), cmocka_unit_test(test_flat_and_file_pulse),
+        cmocka_unit_test(test_run_cancel),
         cmocka_unit_test(test_rtf_run),         cmocka_unit_test(test_long_rows),
         cmocka_unit_test(test_background_real),
     };

@@ -12,7 +12,7 @@
 static void test_codes_have_text(void **state)
 {
     (void)state;
-    for (int c = REB_EINTERNAL; c <= REB_OK; c++) {
+    for (int c = REB_ECANCELED; c <= REB_OK; c++) {
         assert_non_null(reb_strerror(c));
         assert_string_not_equal(reb_strerror(c), "unknown error");
     }

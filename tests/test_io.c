@@ -11,7 +11,10 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <dirent.h>
 #include <sys/stat.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
 #include <matio.h>
 #include <sndfile.h>
@@ -1372,6 +1375,66 @@ static void test_text_quoted_cells(void **state)
     reb_table_free(&t);
 }
 
+/* A pid that no process has: a child that has exited and been reaped. */
+static long dead_pid(void)
+{
+    pid_t c = fork();
+    assert_true(c >= 0);
+    if (c == 0) _exit(0);
+    int st;
+    assert_int_equal(waitpid(c, &st, 0), c);
+    return (long)c;
+}
+
+/* One writer per folder: a second output set on a folder is refused while the first exists (two
+ * generate runs into one folder: the last rename used to win silently); temporaries of dead
+ * processes are removed when the next set is made there, those of live ones and other files are
+ * left alone. */
+static void test_outset_lock_and_sweep(void **state)
+{
+    fixture *f = *state;
+    reb_outset *a, *b;
+    assert_int_equal(reb_outset_create(&a, f->dir), REB_OK);
+    expect_error(reb_outset_create(&b, f->dir), REB_EIO, "in use by another rebsim run");
+    reb_outset_destroy(a);
+    assert_int_equal(reb_outset_create(&b, f->dir), REB_OK); /* free again */
+    reb_outset_destroy(b);
+    char name[160];
+    const long dead = dead_pid();
+    snprintf(name, sizeof name, ".signal.wav.tmp-%ld-Ab12xY", dead);
+    put_text(at(f, name), "left by a killed run");
+    snprintf(name, sizeof name, ".data-000003.h5.tmp-%ld-hdf5ds", dead);
+    put_text(at(f, name), "left by a killed dataset run");
+    snprintf(name, sizeof name, ".marker.wav.tmp-%ld-Zz99zz", (long)getppid());
+    put_text(at(f, name), "a live process's");
+    put_text(at(f, ".notes.tmp-12"), "not a rebsim temporary (no 6-character suffix): kept");
+    put_text(at(f, "keep.csv"), "1\n");
+    assert_int_equal(test_dir_count(f->dir), 5);
+    assert_int_equal(reb_outset_create(&a, f->dir), REB_OK);
+    reb_outset_destroy(a);
+    /* the two dead owners' files went; the live owner's, the look-alike and keep.csv stay */
+    struct stat st;
+    snprintf(name, sizeof name, "%s/.signal.wav.tmp-%ld-Ab12xY", f->dir, dead);
+    assert_int_not_equal(stat(name, &st), 0);
+    snprintf(name, sizeof name, "%s/.data-000003.h5.tmp-%ld-hdf5ds", f->dir, dead);
+    assert_int_not_equal(stat(name, &st), 0);
+    snprintf(name, sizeof name, "%s/.marker.wav.tmp-%ld-Zz99zz", f->dir, (long)getppid());
+    assert_int_equal(stat(name, &st), 0);
+    assert_int_equal(stat(at(f, "keep.csv"), &st), 0);
+    assert_int_equal(stat(at(f, ".notes.tmp-12"), &st), 0);
+    /* the names a writer makes carry its pid */
+    reb_writer *w;
+    assert_int_equal(reb_outset_create(&a, f->dir), REB_OK);
+    assert_int_equal(reb_outset_add_writer(a, &w, "x.f32", REB_OUT_F32, "x", 1000, 1), REB_OK);
+    snprintf(name, sizeof name, ".x.f32.tmp-%ld-", (long)getpid());
+    DIR *d = opendir(f->dir);
+    int found = 0;
+    for (struct dirent *e; d && (e = readdir(d));) found |= strncmp(e->d_name, name, strlen(name)) == 0;
+    if (d) closedir(d);
+    assert_true(found);
+    reb_outset_destroy(a);
+}
+
 /* A small MAT v5 file builder for crafted (lying) files: little-endian, elements appended to buf. */
 typedef struct {
     unsigned char b[8192];
@@ -1545,6 +1608,7 @@ int main(void)
         cmocka_unit_test_setup_teardown(test_read_npy_claimed_size, setup, teardown),
         cmocka_unit_test_setup_teardown(test_read_mat_hostile, setup, teardown),
         cmocka_unit_test_setup_teardown(test_read_huge_values, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_outset_lock_and_sweep, setup, teardown),
         cmocka_unit_test_setup_teardown(test_text_quoted_cells, setup, teardown),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

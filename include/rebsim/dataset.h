@@ -10,7 +10,7 @@
  * Output folder OUT:
  *   spec.json           canonical copy of the spec (identity check for --resume)
  *   data-CCCCCC.h5      chunk C: examples [C*M, min((C+1)*M, n)), M = chunk_examples; written to a
- *                       temporary ".data-CCCCCC.h5.tmp-PID" and renamed, so a chunk file that exists
+ *                       temporary ".data-CCCCCC.h5.tmp-PID-hdf5ds" and renamed, so a chunk file that exists
  *                       is complete; HDF5 layout in docs/dataset.md
  *   index.h5            HDF5 virtual datasets joining every chunk file (written with the manifest)
  *   manifest.csv        one row per example: parameters, file, row and checksum (written when every
@@ -160,17 +160,25 @@ typedef struct {
     int resume;              /* 0: OUT must hold no chunk files; 1: keep finished chunks, redo the rest */
     reb_ds_progress_fn progress; /* may be NULL; called from the calling thread */
     void *progress_user;
+    reb_cancel_fn cancel;    /* may be NULL; polled by the calling thread at least every 0.2 s while it
+                                waits for examples and before each chunk file: nonzero stops the run
+                                with REB_ECANCELED (finished chunk files stay, see --resume) */
+    void *cancel_user;
 } reb_dataset_run_config;
 
 reb_dataset_run_config reb_dataset_run_config_default(const char *out_dir);
 
 /* Generate this shard's chunks: workers generate (and compress), the calling thread writes the
  * HDF5 chunk files (HDF5 is used from one thread only). First the first example of every class is
- * validated and every pulse loaded, so such errors write nothing. Writes OUT/spec.json (REB_EINVAL
- * if OUT holds a different spec). With resume, stale temporaries of this shard are removed and
+ * validated and every pulse loaded, so such errors write nothing. OUT is locked for the run with a
+ * shared advisory lock (flock): the shards of one dataset run together, an output set of another
+ * command (exclusive) excludes them (REB_EIO "in use by another rebsim run"); when no other run
+ * holds OUT, temporaries of dead runs are removed first. Writes OUT/spec.json with link(2), so of
+ * two runs with different specs started together one writes it and the other gets REB_EINVAL (OUT
+ * holds a different spec). With resume, stale temporaries of this shard are removed and
  * only missing chunk files are made. Returns REB_OK, REB_EINVAL (bad config, OUT has chunks of
  * this shard and resume is 0, spec differs), REB_EIO, REB_ENOMEM, REB_EINTERNAL (a worker thread
- * could not be started), the codes of reb_ds_generate.
+ * could not be started), REB_ECANCELED (cfg->cancel), the codes of reb_ds_generate.
  * *n_done_before (may be NULL) = examples of this shard already present. Not reentrant for the
  * same OUT and shard. Turns off HDF5's automatic error printing (process-wide). */
 int reb_dataset_run(const reb_dataset_spec *spec, const reb_dataset_run_config *cfg,
@@ -214,11 +222,13 @@ typedef struct {
 int reb_dataset_verify(const char *out_dir, reb_dataset_verify_report *rep);
 
 /* Run-to-failure: stream the whole signal of an rtf spec to OUT/run.h5 and OUT/windows.csv
- * (temporary + rename). progress(done_samples, total_samples). Returns REB_OK, REB_EINVAL (not
- * an rtf spec), REB_EIO, REB_ENOMEM, REB_EINTERNAL (the generator gave fewer samples than
- * planned), generator errors. */
+ * (temporary + rename), holding OUT's exclusive lock (REB_EIO when another run holds it).
+ * progress(done_samples, total_samples); cancel (may be NULL) is polled every block: nonzero stops
+ * with REB_ECANCELED and the temporary removed. Returns REB_OK, REB_EINVAL (not an rtf spec),
+ * REB_EIO, REB_ENOMEM, REB_EINTERNAL (the generator gave fewer samples than planned),
+ * REB_ECANCELED, generator errors. */
 int reb_dataset_rtf_run(const reb_dataset_spec *spec, const char *out_dir,
-                        reb_ds_progress_fn progress, void *user);
+                        reb_ds_progress_fn progress, void *user, reb_cancel_fn cancel, void *cancel_user);
 
 /* Severity of an rtf spec at time t_s (law, onset, start/end levels, steps). */
 double reb_dataset_rtf_severity(const reb_dataset_spec *spec, double t_s);

@@ -23,8 +23,16 @@ enum {
     REB_ERANGE = -5,   /* a request lies outside the data available (times outside a speed file) */
     REB_ENODATA = -6,  /* the input holds nothing usable (empty file, no hit found, no markers) */
     REB_EUNSUPPORTED = -7, /* a valid request this build or file type cannot serve */
-    REB_EINTERNAL = -8 /* a library that rebsim calls failed unexpectedly (FFTW plan, PLplot) */
+    REB_EINTERNAL = -8, /* a library that rebsim calls failed unexpectedly (FFTW plan, PLplot) */
+    REB_ECANCELED = -9  /* the caller's cancel callback asked a long call to stop (reb_cancel_fn) */
 };
+
+/* Cancellation of long calls (dataset runs): a call that takes a reb_cancel_fn polls it between
+ * units of work (a chunk, an example, a block) and, when it returns nonzero, stops, removes the
+ * temporaries it made and returns REB_ECANCELED. The library installs no signal handler and keeps
+ * no global state for this: a program sets a flag in its own SIGINT/SIGTERM handler and returns
+ * that flag here, so that it unwinds normally. Called from the thread that made the call. */
+typedef int (*reb_cancel_fn)(void *user);
 
 /* Static description of an error code ("invalid parameter"); never NULL. */
 const char *reb_strerror(int code);

@@ -5,9 +5,11 @@
  * NumPy .npy file, with an optional cut, DC removal and sample-rate conversion (libsamplerate).
  * Text tables in general.
  * Writing: streaming array writers (32-bit float WAV, raw float32, CSV, MAT v5) that are atomic:
- * data go to a temporary file "<dir>/.<name>.tmp-XXXXXX" in the destination folder, which is
+ * data go to a temporary file "<dir>/.<name>.tmp-<pid>-XXXXXX" in the destination folder, which is
  * fsync'ed and renamed on commit; without commit the temporary is removed, so a failure never
- * leaves a partial file. Output sets commit several files together.
+ * leaves a partial file (and a killed process's temporaries, named by its pid, are removed by the
+ * next output set made in that folder). Output sets commit several files together and hold the
+ * folder's lock, one writer at a time.
  *
  * Conventions (see docs/io.md):
  * - Integer PCM audio is normalised to [-1, 1) (libsndfile's default for double reads: full-scale
@@ -260,8 +262,12 @@ typedef struct reb_outset reb_outset;
 
 /* Start a set of files in folder dir. dir is created if missing (only the last level: its parent
  * must exist); if this call created it and the set is destroyed uncommitted, the (empty) folder is
- * removed again. Returns REB_OK, REB_EINVAL (dir empty), REB_EIO (cannot create dir, not a folder,
- * not writable: message with path and system error), REB_ENOMEM. */
+ * removed again. The set holds an exclusive advisory lock (flock) on dir until it is destroyed: a
+ * second set on the same folder, in this or another process (another rebsim run), is refused with
+ * REB_EIO "'dir' is in use by another rebsim run" instead of both writing and the last rename
+ * winning. Under the lock, temporaries of processes that no longer exist (a run killed by SIGKILL)
+ * are removed. Returns REB_OK, REB_EINVAL (dir empty), REB_EIO (cannot create dir, not a folder,
+ * not writable, locked by another run: message with path and reason), REB_ENOMEM. */
 int reb_outset_create(reb_outset **out, const char *dir);
 
 /* The folder of the set (as given). */

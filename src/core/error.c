@@ -24,6 +24,7 @@ const char *reb_strerror(int code)
     case REB_ENODATA: return "no usable data";
     case REB_EUNSUPPORTED: return "unsupported";
     case REB_EINTERNAL: return "internal library failure";
+    case REB_ECANCELED: return "cancelled";
     default: return "unknown error";
     }
 }

@@ -9,6 +9,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/file.h>
 #include <sys/stat.h>
 #include <unistd.h>
 #include <zlib.h>
@@ -16,6 +17,7 @@
 #include "core/error_internal.h"
 #include "dataset/dataset_internal.h"
 #include "dataset/h5_internal.h"
+#include "io/io_internal.h"
 #include "rebsim/error.h"
 #include "rebsim/io.h"
 #include "rebsim/pulse.h"
@@ -175,7 +177,24 @@ static int fsync_path(const char *path, int dir)
 void reb__ds_tmp_name(char *buf, size_t len, const char *dir, const char *name)
 {
     /* One process writes a given file once (chunks belong to one shard), so the pid suffices. */
-    snprintf(buf, len, "%s/.%s.tmp-%ld", dir, name, (long)getpid());
+    /* the io module's form ".<name>.tmp-<pid>-XXXXXX" (a fixed suffix here), so that the sweep of
+     * dead owners' temporaries knows it */
+    snprintf(buf, len, "%s/.%s.tmp-%ld-hdf5ds", dir, name, (long)getpid());
+}
+
+int reb__ds_lock(const char *dir, int exclusive, int *fd)
+{
+    int rc = reb__dir_lock(dir, 1, fd);
+    if (rc == REB_OK) {
+        reb__tmp_sweep(dir); /* alone in the folder: leftovers of dead runs can go */
+        if (!exclusive && flock(*fd, LOCK_SH | LOCK_NB) != 0 && errno == EWOULDBLOCK) {
+            reb__dir_unlock(*fd);
+            *fd = -1;
+            return reb__dir_lock(dir, 0, fd);
+        }
+        return REB_OK;
+    }
+    return exclusive ? rc : reb__dir_lock(dir, 0, fd);
 }
 
 int reb__ds_publish(const char *tmp, const char *dir, const char *name)

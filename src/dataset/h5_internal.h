@@ -39,7 +39,15 @@ hid_t reb__ds_impact_type(void);
 void reb__ds_row_from(reb__ds_row *r, const reb_dataset_spec *spec, const reb_ds_example *ex,
                       uint64_t offset, uint64_t impact_offset);
 
-/* "<dir>/.<name>.tmp-<pid>", and its publication as <dir>/<name> (fsync, rename, fsync dir;
+/* Lock OUT for a run (io_internal.h's advisory folder lock): exclusive (a run to failure: one
+ * process) or shared (the shards of one dataset). The exclusive lock is tried first either way and,
+ * when no other run holds the folder, the temporaries of dead runs are removed under it before a
+ * shared lock takes its place. *fd (close with reb__dir_unlock) holds the lock. REB_OK, or REB_EIO
+ * "'OUT' is in use by another rebsim run" (an output set of another command, or another run to
+ * failure, holds it). */
+int reb__ds_lock(const char *dir, int exclusive, int *fd);
+
+/* "<dir>/.<name>.tmp-<pid>-hdf5ds", and its publication as <dir>/<name> (fsync, rename, fsync dir;
  * the temporary is removed on failure). */
 void reb__ds_tmp_name(char *buf, size_t len, const char *dir, const char *name);
 int reb__ds_publish(const char *tmp, const char *dir, const char *name);

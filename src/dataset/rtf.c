@@ -17,6 +17,7 @@
 #include "dataset/dataset_internal.h"
 #include "dataset/generate_internal.h"
 #include "dataset/h5_internal.h"
+#include "io/io_internal.h"
 #include "rebsim/error.h"
 #include "rebsim/io.h"
 #include "rebsim/synth.h"
@@ -106,14 +107,28 @@ static int reference_power(reb_ds_generator *g, const reb_ds_params *p, double *
     return rc;
 }
 
+static int rtf_stream(const reb_dataset_spec *spec, const char *out_dir, reb_ds_progress_fn progress, void *user,
+                      reb_cancel_fn cancel, void *cancel_user);
+
 int reb_dataset_rtf_run(const reb_dataset_spec *spec, const char *out_dir, reb_ds_progress_fn progress,
-                        void *user)
+                        void *user, reb_cancel_fn cancel, void *cancel_user)
 {
     if (!spec->is_rtf) return reb__error(REB_EINVAL, "not a run-to-failure spec");
     int prc = reb__ds_precheck(spec);
     if (prc) return prc;
     if (mkdir(out_dir, 0777) != 0 && errno != EEXIST)
         return reb__error(REB_EIO, "cannot create folder '%s': %s", out_dir, strerror(errno));
+    int lock_fd = -1;
+    if ((prc = reb__ds_lock(out_dir, 1, &lock_fd)) != REB_OK) return prc;
+    prc = rtf_stream(spec, out_dir, progress, user, cancel, cancel_user);
+    reb__dir_unlock(lock_fd);
+    return prc;
+}
+
+/* The run itself, in the locked folder. */
+static int rtf_stream(const reb_dataset_spec *spec, const char *out_dir, reb_ds_progress_fn progress, void *user,
+                      reb_cancel_fn cancel, void *cancel_user)
+{
     const reb__rtf *r = &spec->rtf;
     reb_ds_params p;
     int rc = reb_dataset_example_params(spec, 0, &p);
@@ -169,6 +184,11 @@ int reb_dataset_rtf_run(const reb_dataset_spec *spec, const char *out_dir, reb_d
     size_t pos = 0;
     while (pos < N) {
         size_t got = 0, got_imp = 0;
+        if (cancel && cancel(cancel_user)) {
+            rc = reb__error(REB_ECANCELED, "cancelled at %.3f of %.3f s (a run to failure is not resumable: start "
+                            "it again)", (double)pos / p.fs_hz, (double)N / p.fs_hz);
+            goto done;
+        }
         if ((rc = reb_synth_next(s, x, NULL, NULL, blk, imp, blk, &got, &got_imp))) goto done;
         if (got == 0) break;
         for (size_t k = 0; k < got; k++) {

@@ -7,6 +7,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
+#include <time.h>
 #include <unistd.h>
 
 #include "core/error_internal.h"
@@ -14,6 +15,7 @@
 #include "dataset/generate_internal.h"
 #include "dataset/h5_internal.h"
 #include "rebsim/error.h"
+#include "io/io_internal.h"
 #include "rebsim/io.h"
 
 reb_dataset_run_config reb_dataset_run_config_default(const char *out_dir)
@@ -35,35 +37,42 @@ void reb_dataset_shard_range(const reb_dataset_spec *spec, size_t k, size_t n, s
     *c1 = (k + 1) * nc / n;
 }
 
-/* Create OUT (one level) and make sure it holds this spec. */
-static int prepare_dir(const reb_dataset_spec *spec, const char *dir)
+/* Create OUT (one level), lock it for the run, and make sure it holds this spec. The lock is shared
+ * (the shards of one dataset write into OUT together; an output set's exclusive lock excludes them)
+ * and taken exclusive first when no other run holds it, to remove temporaries of dead runs.
+ * spec.json is created with link(2), which never replaces: of two runs with different specs
+ * started together, exactly one writes it and the other finds a different spec and is refused. */
+static int prepare_dir(const reb_dataset_spec *spec, const char *dir, int *lock_fd)
 {
     struct stat st;
+    *lock_fd = -1;
     if (mkdir(dir, 0777) != 0 && errno != EEXIST)
         return reb__error(REB_EIO, "cannot create folder '%s': %s", dir, strerror(errno));
     if (stat(dir, &st) != 0 || !S_ISDIR(st.st_mode)) return reb__error(REB_EIO, "'%s' is not a folder", dir);
+    int rc = reb__ds_lock(dir, 0, lock_fd);
+    if (rc) return rc;
     char path[4096];
     snprintf(path, sizeof path, "%s/spec.json", dir);
-    if (access(path, F_OK) == 0) {
-        char *old;
-        int rc = reb__ds_read_file(path, "dataset file", &old);
-        if (rc != REB_OK) return rc;
-        size_t n = strlen(old);
-        while (n && (old[n - 1] == '\n')) old[--n] = '\0';
-        int same = strcmp(old, spec->canonical) == 0;
-        free(old);
-        if (!same)
-            return reb__error(REB_EINVAL, "'%s' holds a dataset of a different spec (spec.json differs)", dir);
-        return REB_OK;
+    if (access(path, F_OK) != 0) {
+        size_t n = strlen(spec->canonical);
+        char *text = malloc(n + 2);
+        if (!text) return reb__error(REB_ENOMEM, "out of memory");
+        memcpy(text, spec->canonical, n);
+        text[n] = '\n';
+        int created = 0;
+        rc = reb__file_write_new(path, text, n + 1, &created);
+        free(text);
+        if (rc || created) return rc;
     }
-    size_t n = strlen(spec->canonical);
-    char *text = malloc(n + 2);
-    if (!text) return reb__error(REB_ENOMEM, "out of memory");
-    memcpy(text, spec->canonical, n);
-    text[n] = '\n';
-    int rc = reb_file_write_atomic(path, text, n + 1);
-    free(text);
-    return rc;
+    char *old;
+    rc = reb__ds_read_file(path, "dataset file", &old);
+    if (rc != REB_OK) return rc;
+    size_t n = strlen(old);
+    while (n && (old[n - 1] == '\n')) old[--n] = '\0';
+    int same = strcmp(old, spec->canonical) == 0;
+    free(old);
+    if (!same) return reb__error(REB_EINVAL, "'%s' holds a dataset of a different spec (spec.json differs)", dir);
+    return REB_OK;
 }
 
 /* Chunk number of "data-NNNNNN.h5" (tmp = 0) or ".data-NNNNNN.h5.tmp-..." (tmp = 1); -1 otherwise. */
@@ -196,12 +205,14 @@ int reb_dataset_run(const reb_dataset_spec *spec, const reb_dataset_run_config *
     reb__ds_zrow *zbatch = reb__calloc_array(M, sizeof *zbatch);
     if (!todo_chunk || !slot || !zslot || !ready || !batch || !zbatch)
         rc = reb__error(REB_ENOMEM, "out of memory for %zu chunk(s) of %zu example(s) in flight", c1 - c0, window);
-    if (!rc) rc = prepare_dir(spec, cfg->out_dir);
+    int lock_fd = -1;
+    if (!rc) rc = prepare_dir(spec, cfg->out_dir, &lock_fd);
     if (!rc) rc = scan_dir(cfg->out_dir, c0, c1, cfg->resume, &finished);
     if (!rc && finished && !cfg->resume)
         rc = reb__error(REB_EINVAL, "'%s' already holds %zu chunk file(s) of this shard: use --resume",
                         cfg->out_dir, finished);
     if (rc) {
+        reb__dir_unlock(lock_fd);
         free(todo_chunk);
         free(slot);
         free(zslot);
@@ -265,7 +276,20 @@ int reb_dataset_run(const reb_dataset_spec *spec, const reb_dataset_run_config *
         size_t a = c * M, b = a + M < n ? a + M : n, m = b - a;
         pthread_mutex_lock(&pl.mu);
         for (size_t k = 0; k < m; k++) {
-            while (!pl.stop && !pl.ready[(pos + k) % pl.window]) pthread_cond_wait(&pl.done, &pl.mu);
+            while (!pl.stop && !pl.ready[(pos + k) % pl.window]) {
+                /* a bounded wait, so that a cancel request is seen while long examples generate */
+                if (cfg->cancel && cfg->cancel(cfg->cancel_user)) {
+                    set_error(&pl, reb__error(REB_ECANCELED, "cancelled after %zu of %zu example(s) of this run "
+                                              "(finished chunk files are kept: continue with --resume)",
+                                              done, n_todo));
+                    break;
+                }
+                struct timespec until;
+                clock_gettime(CLOCK_REALTIME, &until);
+                until.tv_nsec += 200000000L;
+                if (until.tv_nsec >= 1000000000L) until.tv_sec++, until.tv_nsec -= 1000000000L;
+                pthread_cond_timedwait(&pl.done, &pl.mu, &until);
+            }
             if (pl.stop) break;
         }
         if (pl.stop) {
@@ -282,7 +306,10 @@ int reb_dataset_run(const reb_dataset_spec *spec, const reb_dataset_run_config *
         pthread_cond_broadcast(&pl.work);
         pthread_mutex_unlock(&pl.mu);
         reb__ds_chunk_name(name, sizeof name, c);
-        int wrc = reb__ds_write_file(spec, cfg->out_dir, name, batch, zbatch, m, c);
+        int wrc = cfg->cancel && cfg->cancel(cfg->cancel_user)
+                      ? reb__error(REB_ECANCELED, "cancelled after %zu of %zu example(s) of this run (finished "
+                                   "chunk files are kept: continue with --resume)", done, n_todo)
+                      : reb__ds_write_file(spec, cfg->out_dir, name, batch, zbatch, m, c);
         for (size_t k = 0; k < m; k++) {
             reb_ds_example_free(&batch[k]);
             reb__ds_zrow_free(&zbatch[k]);
@@ -319,5 +346,6 @@ int reb_dataset_run(const reb_dataset_spec *spec, const reb_dataset_run_config *
     free(tid);
     free(args);
     free(todo_chunk);
+    reb__dir_unlock(lock_fd);
     return rc;
 }

@@ -1,12 +1,15 @@
 /* Atomic file creation (temporary + fsync + rename) and small path/byte helpers of the io module.
  * SPDX-License-Identifier: GPL-3.0-or-later */
 #include <assert.h>
+#include <dirent.h>
 #include <errno.h>
 #include <fcntl.h>
+#include <signal.h>
 #include <pthread.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/file.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -78,10 +81,11 @@ int reb__tmp_create(const char *path, char **tmp_path, int *fd)
     if (*base == '\0' || strcmp(base, ".") == 0 || strcmp(base, "..") == 0)
         return reb__error(REB_EINVAL, "output path '%s' does not name a file", path);
     if (slash == path) dir_len = 1; /* a file in "/" */
-    size_t len = dir_len + 2 + strlen(base) + sizeof ".tmp-XXXXXX";
+    /* the owner's pid in the name: a later run tells a dead owner's leftovers (reb__tmp_sweep) */
+    size_t len = dir_len + 2 + strlen(base) + sizeof ".tmp--XXXXXX" + 24;
     char *t = reb__malloc_array(len, 1);
     if (!t) return REB_ENOMEM;
-    snprintf(t, len, "%.*s/.%s.tmp-XXXXXX", (int)dir_len, dir, base);
+    snprintf(t, len, "%.*s/.%s.tmp-%ld-XXXXXX", (int)dir_len, dir, base, (long)getpid());
     if (slash == path) memmove(t + 1, t + 2, strlen(t + 2) + 1); /* "//.x" -> "/.x" */
     int f = mkstemp(t);
     if (f < 0) {
@@ -95,6 +99,71 @@ int reb__tmp_create(const char *path, char **tmp_path, int *fd)
     *tmp_path = t;
     *fd = f;
     return REB_OK;
+}
+
+int reb__dir_lock(const char *dir, int exclusive, int *fd)
+{
+    char eb[128];
+    *fd = -1;
+    int d = open(dir, O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+    if (d < 0) return reb__error(REB_EIO, "cannot open output folder '%s': %s", dir, reb__strerror(errno, eb, sizeof eb));
+    if (flock(d, (exclusive ? LOCK_EX : LOCK_SH) | LOCK_NB) != 0) {
+        int e = errno;
+        if (e == EWOULDBLOCK) {
+            close(d);
+            return reb__error(REB_EIO,
+                              "'%s' is in use by another rebsim run (it holds the folder's lock): wait for it to "
+                              "finish or choose another folder",
+                              dir);
+        }
+        /* a file system without flock (some network mounts): run unlocked rather than not at all */
+        if (e != ENOLCK && e != EINVAL && e != ENOTSUP && e != EOPNOTSUPP) {
+            close(d);
+            return reb__error(REB_EIO, "cannot lock output folder '%s': %s", dir, reb__strerror(e, eb, sizeof eb));
+        }
+    }
+    *fd = d;
+    return REB_OK;
+}
+
+void reb__dir_unlock(int fd)
+{
+    if (fd >= 0) close(fd); /* closing the descriptor releases the flock */
+}
+
+int reb__tmp_owner_dead(const char *name)
+{
+    /* ".<name>.tmp-<pid>-XXXXXX": reb__tmp_create (mkstemp) and the dataset's HDF5 files alike */
+    if (name[0] != '.') return 0;
+    const char *at = NULL;
+    for (const char *p = strstr(name, ".tmp-"); p; p = strstr(p + 1, ".tmp-")) at = p;
+    if (!at) return 0;
+    const char *q = at + 5;
+    long pid = 0;
+    size_t digits = 0;
+    for (; *q >= '0' && *q <= '9' && digits < 10; q++, digits++) pid = pid * 10 + (*q - '0');
+    if (digits == 0 || pid <= 0) return 0;
+    if (*q++ != '-') return 0;
+    size_t k = 0;
+    for (; (*q >= 'A' && *q <= 'Z') || (*q >= 'a' && *q <= 'z') || (*q >= '0' && *q <= '9'); q++) k++;
+    if (k != 6 || *q != '\0') return 0;
+    if ((pid_t)pid == getpid()) return 0;
+    return kill((pid_t)pid, 0) != 0 && errno == ESRCH;
+}
+
+size_t reb__tmp_sweep(const char *dir)
+{
+    DIR *d = opendir(dir);
+    if (!d) return 0;
+    size_t removed = 0;
+    char path[4096];
+    for (struct dirent *e; (e = readdir(d)) != NULL;) {
+        if (!reb__tmp_owner_dead(e->d_name)) continue;
+        int k = snprintf(path, sizeof path, "%s/%s", dir, e->d_name);
+        if (k > 0 && (size_t)k < sizeof path && unlink(path) == 0) removed++;
+    }
+    closedir(d);
+    return removed;
 }
 
 int reb__fsync_close(int fd, const char *path)
@@ -177,6 +246,45 @@ int reb_file_write_atomic(const char *path, const void *data, size_t n)
 fail:
     unlink(tmp);
     free(tmp);
+    return rc;
+}
+
+int reb__file_write_new(const char *path, const void *data, size_t n, int *created)
+{
+    char eb[128];
+    char *tmp;
+    int fd;
+    *created = 0;
+    int rc = reb__tmp_create(path, &tmp, &fd);
+    if (rc) return rc;
+    rc = reb__write_all(fd, data, n, path);
+    if (rc) close(fd);
+    else rc = reb__fsync_close(fd, path);
+    if (rc == REB_OK) {
+        /* link(2) never replaces: of two runs creating path at once, exactly one succeeds */
+        if (link(tmp, path) == 0)
+            *created = 1;
+        else if (errno == EEXIST)
+            *created = 0;
+        else if (errno == EPERM || errno == ENOTSUP || errno == EOPNOTSUPP || errno == EXDEV) {
+            /* no hard links on this file system: an exclusive create is the next best */
+            int e = access(path, F_OK) == 0;
+            if (!e && (rc = reb__publish(tmp, path)) == REB_OK) *created = 1;
+        } else
+            rc = reb__error(REB_EIO, "cannot create '%s': %s", path, reb__strerror(errno, eb, sizeof eb));
+    }
+    unlink(tmp);
+    free(tmp);
+    if (rc == REB_OK && *created) {
+        char dir[4096];
+        const char *slash = strrchr(path, '/');
+        snprintf(dir, sizeof dir, "%.*s", slash ? (int)(slash - path) : 1, slash ? path : ".");
+        int dfd = open(slash == path ? "/" : dir, O_RDONLY);
+        if (dfd >= 0) {
+            (void)fsync(dfd);
+            close(dfd);
+        }
+    }
     return rc;
 }
 

@@ -28,9 +28,28 @@ const char *reb__path_ext(const char *path);
 /* Newly allocated copy of s (NULL with REB_ENOMEM message on failure). */
 char *reb__strdup(const char *s);
 
-/* Newly allocated "<dir of path>/.<base>.tmp-XXXXXX" created with mkstemp (mode 0644);
+/* Newly allocated "<dir of path>/.<base>.tmp-<pid>-XXXXXX" created with mkstemp (mode 0644);
  * *fd gets the open descriptor. REB_EIO naming the folder and system error on failure. */
 int reb__tmp_create(const char *path, char **tmp_path, int *fd);
+
+/* An advisory lock (flock, non-blocking) on folder dir for a run: exclusive (one writer: output
+ * sets) or shared (the shards of one dataset). *fd holds it until reb__dir_unlock. REB_EIO "'dir' is
+ * in use by another rebsim run" when another process holds a conflicting lock, or
+ * when dir cannot be opened. On a file system without flock the run goes on unlocked (*fd set). */
+int reb__dir_lock(const char *dir, int exclusive, int *fd);
+void reb__dir_unlock(int fd);
+
+/* 1 when name is a rebsim temporary (".x.tmp-<pid>-XXXXXX", 6 letters or digits) whose owner process
+ * no longer exists (kill(pid, 0) says ESRCH; another user's live process counts as alive). */
+int reb__tmp_owner_dead(const char *name);
+/* Remove the temporaries of dead owners in dir (killed runs: SIGKILL, power loss); call it only
+ * while holding dir's exclusive lock. Returns how many were removed; best effort, cannot fail. */
+size_t reb__tmp_sweep(const char *dir);
+
+/* Write n bytes to path atomically (temporary, fsync, link) only if path does not exist yet: link(2)
+ * never replaces, so of several processes creating it at once exactly one writes it. REB_OK with
+ * *created = 1 (written) or 0 (it existed: nothing written), REB_EIO, REB_ENOMEM. */
+int reb__file_write_new(const char *path, const void *data, size_t n, int *created);
 
 /* write(2) all n bytes (retrying short writes); REB_EIO naming path. */
 int reb__write_all(int fd, const void *data, size_t n, const char *path);

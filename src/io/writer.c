@@ -511,6 +511,7 @@ typedef struct {
 struct reb_outset {
     char *dir;
     int created_dir, committed, succeeded;
+    int lock_fd; /* the folder's exclusive lock for the set's life */
     reb__entry *e;
     size_t n, cap;
 };
@@ -536,14 +537,25 @@ int reb_outset_create(reb_outset **out, const char *dir)
         return reb__error(REB_EIO, "output folder '%s' is not writable: %s", dir,
                           reb__strerror(e, eb, sizeof eb));
     }
+    /* one writer per folder: a second run into it is refused, not silently overwritten; under the
+     * lock, temporaries of killed runs (dead owners) are removed */
+    int lock_fd;
+    int rc = reb__dir_lock(dir, 1, &lock_fd);
+    if (rc) {
+        if (created) rmdir(dir);
+        return rc;
+    }
+    reb__tmp_sweep(dir);
     reb_outset *s = reb__calloc_array(1, sizeof *s);
     if (s) s->dir = reb__strdup(dir);
     if (!s || !s->dir) {
         free(s);
+        reb__dir_unlock(lock_fd);
         if (created) rmdir(dir);
         return REB_ENOMEM;
     }
     s->created_dir = created;
+    s->lock_fd = lock_fd;
     *out = s;
     return REB_OK;
 }
@@ -731,6 +743,7 @@ void reb_outset_destroy(reb_outset *s)
         free(x->path);
     }
     if (!s->succeeded && s->created_dir) rmdir(s->dir); /* only succeeds when empty */
+    reb__dir_unlock(s->lock_fd);
     free(s->e);
     free(s->dir);
     free(s);
