@@ -33,6 +33,7 @@ for t in $targets; do
   elif [ "$kind" = text ]; then limit="-runs=$text_runs"
   else limit="-runs=$bin_runs"; fi
   start=$(date +%s)
+  : > "$B/logs/$t/.start" # findings of this run are the artifacts newer than this
   # shellcheck disable=SC2086
   (cd "$B/logs/$t" && TMPDIR="$B/logs/$t" nice -n 10 "$exe" -jobs=1 -workers=1 $limit $dict -max_len=$maxlen \
      -timeout=25 -rss_limit_mb=2560 -malloc_limit_mb=2048 -print_final_stats=1 \
@@ -45,7 +46,7 @@ for t in $targets; do
   secs_used=$((end - start))
   rate=$(awk -v r="$runs" -v s="$secs_used" 'BEGIN { printf "%.0f", (s > 0 ? r / s : r) }')
   corpus=$(ls "$B/corpus/$t" | wc -l)
-  found=$(ls "$B/artifacts/$t" | wc -l)
+  found=$(find "$B/artifacts/$t" -type f -newer "$B/logs/$t/.start" | wc -l)
   printf '%-6s %-7s %12s %9s %9s %7s %s\n' "$t" "$kind" "$runs" "$secs_used" "$rate" "$corpus" "$found" >> "$summary"
   if [ "$found" -gt 0 ]; then
     status=1
