@@ -5,7 +5,7 @@ set -eu
 # Usage: sh scripts/install-deps.sh [--fuzz]   (--fuzz: also clang and its libFuzzer runtime, for make fuzz)
 PKGS="cmake make gcc pkg-config libfftw3-dev libsndfile1-dev libgsl-dev libmatio-dev \
 libplplot-dev plplot-driver-cairo libjansson-dev libcmocka-dev libsamplerate0-dev \
-libmp3lame-dev libhdf5-dev zlib1g-dev hdf5-tools python3 python3-h5py libopenmpi-dev openmpi-bin"
+libmp3lame-dev libhdf5-dev zlib1g-dev hdf5-tools python3 python3-h5py python3-numpy python3-scipy libopenmpi-dev openmpi-bin"
 [ "${1:-}" = "--fuzz" ] && PKGS="$PKGS clang-14 libclang-rt-14-dev"
 missing=""
 for p in $PKGS; do

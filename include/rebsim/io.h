@@ -8,8 +8,10 @@
  * data go to a temporary file "<dir>/.<name>.tmp-<pid>-XXXXXX" in the destination folder, which is
  * fsync'ed and renamed on commit; without commit the temporary is removed, so a failure never
  * leaves a partial file (and a killed process's temporaries, named by its pid, are removed by the
- * next output set made in that folder). Output sets commit several files together and hold the
- * folder's lock, one writer at a time.
+ * next output set made in that folder). Output sets commit several files together (also files that
+ * another library writes by name: reb_outset_add_file; result files of tables: results.h) and hold
+ * the folder's lock, one writer at a time.
+ * Text: reb_format_double, the shortest decimal that reads back to the same double.
  *
  * Conventions (see docs/io.md):
  * - Integer PCM audio is normalised to [-1, 1) (libsndfile's default for double reads: full-scale
@@ -182,6 +184,21 @@ int reb_table_column(const reb_table *t, const char *name);
 int reb_speed_file_read(const char *path, const char *unit, double **t_s, double **shaft_hz, size_t *n);
 
 /* ------------------------------------------------------------------------------------------------
+ * Formatting numbers for text files
+ * --------------------------------------------------------------------------------------------- */
+
+/* Write v into buf (at least REB_FORMAT_DOUBLE_MAX = 32 bytes) as the shortest decimal that reads
+ * back (strtod, round to nearest) to exactly the same double, and among the shortest the one
+ * nearest to v (ties: even last digit), i.e. the digits of Python's repr(v). Layout: fixed
+ * ("0.001", "1500", "-2.5") or scientific with a signed exponent of at least two digits ("1e-07",
+ * "1.2345e+100"), whichever is shorter (fixed on a tie); so never longer than the shortest "%.Pg"
+ * (P = 1..17) that reads back to v. Zero is "0" or "-0"; non-finite values are "nan", "inf",
+ * "-inf". Always '.' as the decimal point, whatever the locale. Returns the length (without the
+ * terminating NUL, which is written). Cannot fail; thread-safe (read-only tables). */
+#define REB_FORMAT_DOUBLE_MAX 32
+size_t reb_format_double(double v, char *buf);
+
+/* ------------------------------------------------------------------------------------------------
  * Writing: streaming array writers
  * --------------------------------------------------------------------------------------------- */
 
@@ -189,9 +206,10 @@ typedef enum {
     REB_OUT_WAV = 0, /* 32-bit float WAV (WAVE_FORMAT_IEEE_FLOAT via libsndfile, at most 4 GiB of
                         data); fs must be an integer number of Hz; name not stored */
     REB_OUT_F32,     /* headerless little-endian float32, frames interleaved; name not stored */
-    REB_OUT_CSV,     /* text: a header line, then one line per frame, values printed with %.17g
-                        (exact round trip of doubles). Header = name when n_channels == 1 or when
-                        name already holds n_channels comma-separated fields, else name_0,name_1,... */
+    REB_OUT_CSV,     /* text: a header line, then one line per frame, values printed by
+                        reb_format_double (the shortest text that reads back to the same
+                        double). Header = name when n_channels == 1 or when name already holds
+                        n_channels comma-separated fields, else name_0,name_1,... */
     REB_OUT_MAT      /* MATLAB v5 file: the double matrix `name` (n_frames x n_channels: one column
                         per channel, a column vector when one channel) and the double scalar `fs_hz`.
                         One channel streams to disk in bounded memory (written directly in the
@@ -296,6 +314,17 @@ int reb_outset_add_bytes(reb_outset *s, const char *filename, const void *data, 
  * is NULL. Returns REB_OK, REB_EINVAL (bad or duplicate filename, set already committed), REB_EIO
  * (temporary cannot be created or opened), REB_ENOMEM. */
 int reb_outset_add_text_stream(reb_outset *s, FILE **fp, const char *filename);
+
+/* Add a file dir/filename that another library writes by its name (HDF5, libmatio): *tmp_path (owned
+ * by the set, valid until reb_outset_destroy) names an empty temporary in dir; open it there,
+ * write, close, then call reb_outset_file_done(s, filename). At commit it is fsync'ed and renamed
+ * with the other files; a file still pending then fails the commit (REB_EINVAL, nothing published).
+ * Same naming rules as reb_outset_add_text. Returns REB_OK, REB_EINVAL (bad or duplicate filename,
+ * set already committed), REB_EIO (temporary cannot be created: folder and system error),
+ * REB_ENOMEM. */
+int reb_outset_add_file(reb_outset *s, const char *filename, const char **tmp_path);
+/* Mark a file of reb_outset_add_file complete. REB_OK, or REB_EINVAL (no such file in the set). */
+int reb_outset_file_done(reb_outset *s, const char *filename);
 
 /* Finish every file of the set (an error in any of them -> all temporaries removed, nothing
  * renamed), then rename them all. If a rename fails midway, the files already renamed and the
