@@ -56,7 +56,8 @@ static void help(void)
            "  --only I           regenerate example I alone: print its manifest row; with -o write it\n"
            "                     to a single-example .h5 (same layout) or a .wav file\n"
            "  --check            parse the spec, print the class counts, write nothing\n"
-           "  --verify OUT       check counts and every example's checksum (table and manifest)\n"
+           "  --verify OUT       check every file: SHA-256 of each against OUT/SHA256SUMS, every example's\n"
+           "                     checksum, labels and parameters against spec.json, every manifest line\n"
            "  -h, --help         this text\n\n"
            "MPI support in this build: %s (under mpirun each rank makes shard rank+1 of size;\n"
            "rank 0 writes the manifest).\n",
@@ -149,10 +150,12 @@ static int do_verify(const char *dir)
     reb_dataset_verify_report r;
     int rc = reb_dataset_verify(dir, &r);
     if (rc) return cli_lib_error(CMD, "verify", rc);
-    int ok = r.found == r.expected && !r.bad_checksum && !r.manifest_bad && !r.missing_chunks;
+    int ok = r.found == r.expected && !r.bad_checksum && !r.manifest_bad && !r.missing_chunks && !r.files_bad &&
+             !r.rows_bad;
     printf("verify %s: %zu/%zu examples, %zu bad checksum(s), %zu missing/unreadable chunk(s), "
-           "%zu manifest problem(s): %s\n",
-           dir, r.found, r.expected, r.bad_checksum, r.missing_chunks, r.manifest_bad, ok ? "OK" : "FAILED");
+           "%zu manifest problem(s), %zu row(s) unlike the spec, %zu file(s) failing SHA256SUMS: %s\n",
+           dir, r.found, r.expected, r.bad_checksum, r.missing_chunks, r.manifest_bad, r.rows_bad, r.files_bad,
+           ok ? "OK" : "FAILED");
     if (!ok) cli_error(CMD, "verify: %s", r.detail[0] ? r.detail : "incomplete dataset");
     return ok ? REB_EXIT_OK : REB_EXIT_FAIL;
 }

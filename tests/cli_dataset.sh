@@ -208,7 +208,7 @@ rm "$T/c2/data-000004.h5"
 cp -r "$T/t1" "$T/c3"
 awk -F, 'BEGIN { OFS = "," } NR == 4 { $NF = "0123456789abcdef" } { print }' "$T/t1/manifest.csv" > "$T/c3/manifest.csv"
 "$R" dataset --verify "$T/c3" > "$T/v.out" 2>&1 && fail "verify missed a manifest mismatch"
-grep -q "example 2: manifest checksum differs" "$T/v.out" || fail "manifest mismatch message: $(cat "$T/v.out")"
+grep -q "example 2: its manifest.csv line differs" "$T/v.out" || fail "manifest mismatch message: $(cat "$T/v.out")"
 
 # ---- h5dump
 if command -v h5dump > /dev/null 2>&1; then

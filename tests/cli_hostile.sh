@@ -151,5 +151,40 @@ has_tmp "$d" && bad "dataset SIGINT left temporaries: $(ls -A "$d" | tr '\n' ' '
 "$REB" dataset "$tmp/long.json" -o "$d" --resume --quiet > /dev/null 2>&1 && "$REB" dataset --verify "$d" > /dev/null 2>&1 \
   && ok || bad "dataset after SIGINT: --resume and --verify failed"
 
+# --- dataset --verify covers every file: one flipped byte anywhere in spec.json, a chunk, index.h5
+# or manifest.csv, a changed label, a missing file: each fails verify (issue 14 item 6; before, a
+# flip was found 1/10 in manifest.csv, 0/5 in index.h5, and a changed label passed)
+printf '{"seed": 7, "chunk_examples": 2, "params": {"duration_s": 0.1}, "classes": [{"fault": "healthy", "examples": 2, "params": {"snr_db": 10}}, {"fault": "outer", "order": 3.58, "examples": 2}]}\n' > "$tmp/v.json"
+V="$tmp/vset"
+"$REB" dataset "$tmp/v.json" -o "$V" --threads 1 --quiet || bad "verify: dataset failed"
+"$REB" dataset --verify "$V" > /dev/null 2>&1 && ok || bad "verify: the intact dataset fails verify"
+flip() { # file offset: xor the byte at offset with 1
+  b=$(od -An -tu1 -j "$2" -N1 "$1" | tr -d ' ')
+  printf "\\$(printf %03o $((b ^ 1)))" | dd of="$1" bs=1 seek="$2" conv=notrunc 2> /dev/null
+}
+for f in spec.json data-000000.h5 data-000001.h5 index.h5 manifest.csv; do
+  size=$(wc -c < "$V/$f")
+  for k in 1 2 3 4 5; do
+    rm -rf "$tmp/vflip"
+    cp -r "$V" "$tmp/vflip"
+    off=$((size * k / 6))
+    flip "$tmp/vflip/$f" "$off"
+    cmp -s "$V/$f" "$tmp/vflip/$f" && { bad "verify: flip of $f at $off changed nothing (test broken)"; continue; }
+    "$REB" dataset --verify "$tmp/vflip" > /dev/null 2> "$tmp/vflip.err" && bad "verify: a flipped byte in $f at $off of $size passed" || ok
+  done
+done
+rm -rf "$tmp/vlab"
+cp -r "$V" "$tmp/vlab"
+sed -i 's/^2,outer,outer,/2,healthy,healthy,/' "$tmp/vlab/manifest.csv"
+cmp -s "$V/manifest.csv" "$tmp/vlab/manifest.csv" && bad "verify: the label edit changed nothing (test broken)"
+"$REB" dataset --verify "$tmp/vlab" > /dev/null 2>&1 && bad "verify: a changed label in manifest.csv passed" || ok
+for f in index.h5 SHA256SUMS; do
+  rm -rf "$tmp/vdel"
+  cp -r "$V" "$tmp/vdel"
+  rm -f "$tmp/vdel/$f"
+  "$REB" dataset --verify "$tmp/vdel" > /dev/null 2>&1 && bad "verify: a dataset without $f passed" || ok
+done
+( cd "$V" && sha256sum -c --quiet SHA256SUMS ) > /dev/null 2>&1 && ok || bad "verify: SHA256SUMS is not what sha256sum -c reads"
+
 echo "cli_hostile: $pass passed"
 exit $fail

@@ -13,8 +13,9 @@
  *                       temporary ".data-CCCCCC.h5.tmp-PID-hdf5ds" and renamed, so a chunk file that exists
  *                       is complete; HDF5 layout in docs/dataset.md
  *   index.h5            HDF5 virtual datasets joining every chunk file (written with the manifest)
+ *   SHA256SUMS          SHA-256 of spec.json, every chunk, index.h5 and manifest.csv (sha256sum -c)
  *   manifest.csv        one row per example: parameters, file, row and checksum (written when every
- *                       chunk exists, after index.h5)
+ *                       chunk exists, after index.h5 and SHA256SUMS)
  * Checksum of an example: FNV-1a 64 over the little-endian bytes of its float32 samples.
  *
  * Run-to-failure specs ("run_to_failure" instead of "classes") give one long streamed signal whose
@@ -212,13 +213,20 @@ typedef struct {
     size_t bad_checksum;    /* examples whose samples do not match the stored checksum */
     size_t manifest_bad;    /* manifest rows missing or disagreeing with the chunk tables */
     size_t missing_chunks;  /* chunk files missing or unreadable */
+    size_t files_bad;       /* files whose SHA-256 differs from OUT/SHA256SUMS, files it does not cover,
+                               SHA256SUMS itself missing, WAVs not holding their example */
+    size_t rows_bad;        /* chunk table rows whose label or parameters differ from what spec.json gives */
     long first_bad;         /* first bad example index, -1 if none */
     char detail[256];       /* one line describing the first problem ("" if none) */
 } reb_dataset_verify_report;
 
-/* Check OUT: counts, every example's checksum against its table and the manifest.
+/* Check every file of OUT: the SHA-256 of each file listed in OUT/SHA256SUMS (spec.json, every
+ * chunk, index.h5, manifest.csv must be listed; a run to failure's run.h5 and windows.csv), every
+ * example's samples against its table checksum, every table row's label and parameters against
+ * what spec.json gives, every manifest.csv line against the row it must be (so a label changed in
+ * the manifest, or one flipped byte anywhere, fails), every WAV of OUT/wav against its example.
  * Returns REB_OK when the folder could be examined (look at the report), REB_EIO (no
- * spec.json), REB_EINVAL (spec.json invalid), REB_ENOMEM. */
+ * spec.json and no run.h5), REB_EINVAL (spec.json invalid), REB_ENOMEM. */
 int reb_dataset_verify(const char *out_dir, reb_dataset_verify_report *rep);
 
 /* Run-to-failure: stream the whole signal of an rtf spec to OUT/run.h5 and OUT/windows.csv

@@ -2,6 +2,7 @@
  * Every HDF5 call happens on the caller's thread: the serial HDF5 library is not thread-safe, so
  * reb_dataset_run calls these from its one writer thread only.
  * SPDX-License-Identifier: GPL-3.0-or-later */
+#include <dirent.h>
 #include <errno.h>
 #include <fcntl.h>
 #include <hdf5.h>
@@ -762,8 +763,23 @@ int reb_dataset_write_manifest(const reb_dataset_spec *spec, const char *out_dir
         }
         free(rows);
     }
-    /* The index first: manifest.csv appears last and marks a complete folder. */
+    /* The index first, then SHA256SUMS of every file (the manifest's from its text): manifest.csv
+     * appears last and marks a complete folder. */
     if (!rc) rc = write_index(spec, out_dir, nc, ex_start, ex_count, imp_start, imp_count);
+    reb__ds_sum *sums = rc ? NULL : reb__calloc_array(nc + 3, sizeof *sums);
+    if (!rc && !sums) rc = REB_ENOMEM;
+    for (size_t c = 0; !rc && c < nc; c++) {
+        reb__ds_chunk_name(name, sizeof name, c);
+        rc = reb__ds_sum_file(out_dir, name, &sums[c]);
+    }
+    if (!rc) rc = reb__ds_sum_file(out_dir, "index.h5", &sums[nc]);
+    if (!rc) {
+        snprintf(sums[nc + 1].name, sizeof sums[nc + 1].name, "manifest.csv");
+        reb_sha256(text, len, sums[nc + 1].hex);
+        rc = reb__ds_sum_file(out_dir, "spec.json", &sums[nc + 2]);
+    }
+    if (!rc) rc = reb__ds_write_sums(out_dir, sums, nc + 3);
+    free(sums);
     if (!rc) {
         snprintf(path, sizeof path, "%s/manifest.csv", out_dir);
         rc = reb_file_write_atomic(path, text, len);
@@ -774,29 +790,149 @@ int reb_dataset_write_manifest(const reb_dataset_spec *spec, const char *out_dir
     return rc;
 }
 
-/* Manifest checksums by example index (parsed from the first and last columns). */
-static int read_manifest(const char *path, size_t n, uint64_t *sums, unsigned char *seen)
+/* ---------------------------------------------------------------------------------------------
+ * SHA256SUMS: the SHA-256 of every file of the folder, as `sha256sum -c` reads it
+ * ------------------------------------------------------------------------------------------ */
+
+typedef struct {
+    reb__ds_sum *e;
+    size_t n, cap;
+} sum_list;
+
+static int sums_add(sum_list *l, const char *name, const char *hex)
 {
+    if (l->n == l->cap) {
+        size_t nc = l->cap ? 2 * l->cap : 16;
+        reb__ds_sum *ne = reb__realloc_array(l->e, nc, sizeof *ne);
+        if (!ne) return REB_ENOMEM;
+        l->e = ne;
+        l->cap = nc;
+    }
+    reb__ds_sum *x = &l->e[l->n++];
+    memset(x, 0, sizeof *x);
+    snprintf(x->name, sizeof x->name, "%s", name);
+    snprintf(x->hex, sizeof x->hex, "%s", hex);
+    return REB_OK;
+}
+
+/* Write out_dir/SHA256SUMS atomically: "<hex>  <name>\n" per entry, in the order given. */
+int reb__ds_write_sums(const char *out_dir, const reb__ds_sum *files, size_t n)
+{
+    size_t cap = 128 * (n + 1), len = 0;
+    char *text = reb__malloc_array(cap, 1);
+    if (!text) return REB_ENOMEM;
+    for (size_t i = 0; i < n; i++)
+        len += (size_t)snprintf(text + len, cap - len, "%s  %s\n", files[i].hex, files[i].name);
+    char path[4200];
+    snprintf(path, sizeof path, "%s/" REB__DS_SUMS, out_dir);
+    int rc = reb_file_write_atomic(path, text, len);
+    free(text);
+    return rc;
+}
+
+int reb__ds_sum_file(const char *out_dir, const char *name, reb__ds_sum *out)
+{
+    char path[4200];
+    snprintf(out->name, sizeof out->name, "%s", name);
+    snprintf(path, sizeof path, "%s/%s", out_dir, name);
+    return reb_file_sha256(path, out->hex, NULL);
+}
+
+/* Read out_dir/SHA256SUMS: 1 read, 0 absent, < 0 malformed (message in detail). */
+static int sums_read(const char *out_dir, sum_list *l, char *detail, size_t dlen)
+{
+    char path[4200], line[512];
+    snprintf(path, sizeof path, "%s/" REB__DS_SUMS, out_dir);
     FILE *f = fopen(path, "r");
-    if (!f) return -1;
-    char line[8192];
-    int first = 1;
-    while (fgets(line, sizeof line, f)) {
-        if (first) {
-            first = 0;
-            continue;
-        }
-        char *end;
-        unsigned long long ex = strtoull(line, &end, 10);
-        char *last = strrchr(line, ',');
-        if (end == line || *end != ',' || !last) continue;
-        if (ex < n) {
-            sums[ex] = strtoull(last + 1, NULL, 16);
-            seen[ex]++;
+    if (!f) return 0;
+    int rc = 1;
+    for (size_t ln = 1; fgets(line, sizeof line, f); ln++) {
+        char hex[65], name[64];
+        size_t k = strlen(line);
+        int ok = k > 67 && line[k - 1] == '\n' && sscanf(line, "%64[0-9a-f]  %63s", hex, name) == 2 &&
+                 strlen(hex) == 64 && strchr(name, '/') == NULL;
+        if (!ok || sums_add(l, name, hex) != REB_OK) {
+            snprintf(detail, dlen, REB__DS_SUMS " line %zu is not '<sha256>  <file>'", ln);
+            rc = -1;
+            break;
         }
     }
     fclose(f);
-    return 0;
+    return rc;
+}
+
+static reb__ds_sum *sums_find(sum_list *l, const char *name)
+{
+    for (size_t i = 0; i < l->n; i++)
+        if (strcmp(l->e[i].name, name) == 0) return &l->e[i];
+    return NULL;
+}
+
+static void note(reb_dataset_verify_report *rep, size_t *counter, const char *fmt, const char *a)
+{
+    (*counter)++;
+    if (!rep->detail[0]) snprintf(rep->detail, sizeof rep->detail, fmt, a);
+}
+
+/* Every file SHA256SUMS lists must have its SHA-256; files_bad counts the rest. The first problem
+ * goes to sha_detail: the checks of content that follow can say more precisely what changed. */
+static void check_listed(const char *out_dir, sum_list *l, reb_dataset_verify_report *rep, char *sha_detail,
+                         size_t len)
+{
+    char path[4200], hex[65];
+    for (size_t i = 0; i < l->n; i++) {
+        snprintf(path, sizeof path, "%s/%s", out_dir, l->e[i].name);
+        int rc = reb_file_sha256(path, hex, NULL);
+        if (rc == REB_OK && strcmp(hex, l->e[i].hex) == 0) continue;
+        rep->files_bad++;
+        if (!sha_detail[0])
+            snprintf(sha_detail, len, rc ? "%s missing or unreadable (listed in " REB__DS_SUMS ")"
+                                         : "%s: its SHA-256 differs from " REB__DS_SUMS " (changed or corrupt)",
+                     l->e[i].name);
+    }
+}
+
+/* A file that must be covered by SHA256SUMS. */
+static void check_covered(sum_list *l, int have_sums, const char *name, reb_dataset_verify_report *rep)
+{
+    if (have_sums && !sums_find(l, name))
+        note(rep, &rep->files_bad, "%s is not covered by " REB__DS_SUMS, name);
+}
+
+/* OUT/wav/example-IIIIIIII.wav: the samples of each must give the table's checksum. */
+static void check_wavs(const char *out_dir, size_t n, const uint64_t *tsum, const unsigned char *tseen,
+                       reb_dataset_verify_report *rep)
+{
+    char dir[4200], path[4400];
+    snprintf(dir, sizeof dir, "%s/wav", out_dir);
+    DIR *d = opendir(dir);
+    if (!d) return;
+    for (struct dirent *e; (e = readdir(d)) != NULL;) {
+        if (e->d_name[0] == '.') continue; /* temporaries of a run still writing */
+        unsigned long long i;
+        int end = 0;
+        if (sscanf(e->d_name, "example-%8llu.wav%n", &i, &end) != 1 || e->d_name[end] != '\0' || i >= n ||
+            !tseen[i]) {
+            note(rep, &rep->files_bad, "wav/%.180s is not a WAV of an example of this dataset", e->d_name);
+            continue;
+        }
+        snprintf(path, sizeof path, "%.4096s/%.255s", dir, e->d_name);
+        reb_read_options o = reb_read_options_default();
+        o.kind = REB_FILE_SNDFILE;
+        reb_signal sg;
+        int same = 0;
+        if (reb_signal_read(&sg, path, &o) == REB_OK) {
+            float *x = reb__malloc_array(sg.n ? sg.n : 1, sizeof *x);
+            if (x) {
+                for (size_t k = 0; k < sg.n; k++) x[k] = (float)sg.x[k];
+                same = reb_dataset_checksum(x, sg.n) == tsum[i];
+            }
+            free(x);
+            reb_signal_free(&sg);
+        }
+        if (!same) note(rep, &rep->files_bad, "wav/%.180s does not hold its example's samples (checksum)", e->d_name);
+    }
+    closedir(d);
 }
 
 int reb_dataset_verify(const char *out_dir, reb_dataset_verify_report *rep)
@@ -804,30 +940,69 @@ int reb_dataset_verify(const char *out_dir, reb_dataset_verify_report *rep)
     memset(rep, 0, sizeof *rep);
     rep->first_bad = -1;
     char path[4096], name[64];
+    /* every file's SHA-256 first: it needs nothing else to be sound */
+    sum_list sums = {NULL, 0, 0};
+    int have_sums = sums_read(out_dir, &sums, rep->detail, sizeof rep->detail);
+    if (have_sums < 0) rep->files_bad++;
+    char sha_detail[sizeof rep->detail] = "";
+    if (have_sums > 0) check_listed(out_dir, &sums, rep, sha_detail, sizeof sha_detail);
     snprintf(path, sizeof path, "%s/spec.json", out_dir);
-    if (access(path, R_OK) != 0) return reb__error(REB_EIO, "'%s': no spec.json (not a dataset folder)", out_dir);
+    if (access(path, R_OK) != 0) {
+        snprintf(path, sizeof path, "%s/run.h5", out_dir);
+        int rtf = access(path, F_OK) == 0;
+        int rc = REB_OK;
+        if (!rtf)
+            rc = reb__error(REB_EIO, "'%s': no spec.json (not a dataset folder)", out_dir);
+        else { /* a run to failure: run.h5 and windows.csv, both covered */
+            if (have_sums == 0) note(rep, &rep->files_bad, "%s missing (no checksum of the files)", REB__DS_SUMS);
+            check_covered(&sums, have_sums > 0, "run.h5", rep);
+            check_covered(&sums, have_sums > 0, "windows.csv", rep);
+            if (!rep->detail[0]) snprintf(rep->detail, sizeof rep->detail, "%s", sha_detail);
+        }
+        free(sums.e);
+        return rc;
+    }
     reb_dataset_spec *spec;
     int rc = reb_dataset_spec_load(&spec, path);
-    if (rc) return reb__error_context(REB_EINVAL, "%s: ", path);
+    if (rc) {
+        free(sums.e);
+        return reb__error_context(REB_EINVAL, "%s: ", path);
+    }
+    if (have_sums == 0) note(rep, &rep->files_bad, "%s missing (no checksum of the files)", REB__DS_SUMS);
     size_t n = spec->count, nc = reb_dataset_spec_n_chunks(spec);
     rep->expected = n;
-    uint64_t *msum = reb__calloc_array(n ? n : 1, sizeof *msum);
-    unsigned char *mseen = reb__calloc_array(n ? n : 1, 1);
-    if (!msum || !mseen) {
+    check_covered(&sums, have_sums > 0, "spec.json", rep);
+    check_covered(&sums, have_sums > 0, "index.h5", rep);
+    check_covered(&sums, have_sums > 0, "manifest.csv", rep);
+    uint64_t *tsum = reb__calloc_array(n ? n : 1, sizeof *tsum);
+    unsigned char *tseen = reb__calloc_array(n ? n : 1, 1);
+    char *line = NULL, *want = reb__malloc_array(8192, 1);
+    size_t line_cap = 0;
+    FILE *mf = NULL;
+    if (!tsum || !tseen || !want) {
         rc = REB_ENOMEM;
         goto done;
     }
+    /* manifest.csv, line by line in example order: each must be the row the chunk table gives */
     snprintf(path, sizeof path, "%s/manifest.csv", out_dir);
-    int have_manifest = read_manifest(path, n, msum, mseen) == 0;
+    mf = fopen(path, "r");
+    if (!mf) note(rep, &rep->manifest_bad, "%s missing", "manifest.csv");
+    ssize_t got = mf ? getline(&line, &line_cap, mf) : -1;
+    if (mf && (got <= 0 || strncmp(line, reb_dataset_manifest_header(), strlen(reb_dataset_manifest_header())) != 0 ||
+               line[strlen(reb_dataset_manifest_header())] != '\n'))
+        note(rep, &rep->manifest_bad, "%s: the header line differs", "manifest.csv");
     for (size_t c = 0; c < nc; c++) {
         reb__ds_chunk_name(name, sizeof name, c);
         snprintf(path, sizeof path, "%s/%s", out_dir, name);
+        check_covered(&sums, have_sums > 0, name, rep);
+        const size_t m_spec = (c + 1) * spec->chunk <= n ? spec->chunk : n - c * spec->chunk;
         reb__ds_row *rows;
         size_t m;
         uint64_t first;
         if (access(path, F_OK) != 0 || reb__ds_read_table(path, &rows, &m, &first) != REB_OK) {
             rep->missing_chunks++;
             if (!rep->detail[0]) snprintf(rep->detail, sizeof rep->detail, "chunk %s missing or unreadable", name);
+            for (size_t k = 0; mf && k < m_spec; k++) got = getline(&line, &line_cap, mf);
             continue;
         }
         size_t bad = 0;
@@ -838,6 +1013,7 @@ int reb_dataset_verify(const char *out_dir, reb_dataset_verify_report *rep)
         rep->bad_checksum += bad;
         for (size_t k = 0; k < m; k++) {
             uint64_t ex = rows[k].example;
+            got = mf ? getline(&line, &line_cap, mf) : -1;
             if (ex != c * spec->chunk + k || ex >= n) {
                 rep->manifest_bad++;
                 if (!rep->detail[0])
@@ -846,23 +1022,51 @@ int reb_dataset_verify(const char *out_dir, reb_dataset_verify_report *rep)
                 continue;
             }
             rep->found++;
-            if (have_manifest && (mseen[ex] != 1 || msum[ex] != rows[k].checksum)) {
+            tsum[ex] = rows[k].checksum;
+            tseen[ex] = 1;
+            /* the table row against the spec: labels and parameters are what the spec gives */
+            reb_ds_params from_table, from_spec;
+            row_to_params(spec, &rows[k], &from_table);
+            char have[8192];
+            int w1 = reb_dataset_manifest_row(have, sizeof have, spec, &from_table, name, k, (size_t)rows[k].n_impacts,
+                                              rows[k].checksum);
+            int w2 = reb_dataset_example_params(spec, (size_t)ex, &from_spec) == REB_OK
+                         ? reb_dataset_manifest_row(want, 8192, spec, &from_spec, name, k, (size_t)rows[k].n_impacts,
+                                                    rows[k].checksum)
+                         : -1;
+            if (w1 < 0 || w2 < 0 || strcmp(have, want) != 0 ||
+                strcmp(rows[k].class_name, spec->classes[from_spec.class_index].name) != 0) {
+                rep->rows_bad++;
+                if (rep->first_bad < 0) rep->first_bad = (long)ex;
+                if (!rep->detail[0])
+                    snprintf(rep->detail, sizeof rep->detail,
+                             "example %llu in %s: its label or parameters differ from what spec.json gives",
+                             (unsigned long long)ex, name);
+            }
+            /* the manifest line: exactly that row */
+            if (!mf) continue;
+            if (got > 0 && line[got - 1] == '\n') line[--got] = '\0';
+            if (got < 0 || w1 < 0 || strcmp(line, have) != 0) {
                 rep->manifest_bad++;
                 if (rep->first_bad < 0) rep->first_bad = (long)ex;
                 if (!rep->detail[0])
-                    snprintf(rep->detail, sizeof rep->detail, "example %llu: manifest checksum differs",
-                             (unsigned long long)ex);
+                    snprintf(rep->detail, sizeof rep->detail, "example %llu: its manifest.csv line differs from %s",
+                             (unsigned long long)ex, name);
             }
         }
         free(rows);
     }
-    if (!have_manifest) {
-        rep->manifest_bad += n;
-        if (!rep->detail[0]) snprintf(rep->detail, sizeof rep->detail, "manifest.csv missing");
-    }
+    if (mf && getline(&line, &line_cap, mf) >= 0) note(rep, &rep->manifest_bad, "%s has lines after the last example",
+                                                        "manifest.csv");
+    check_wavs(out_dir, n, tsum, tseen, rep);
+    if (!rep->detail[0]) snprintf(rep->detail, sizeof rep->detail, "%s", sha_detail);
 done:
-    free(msum);
-    free(mseen);
+    if (mf) fclose(mf);
+    free(line);
+    free(want);
+    free(tsum);
+    free(tseen);
+    free(sums.e);
     reb_dataset_spec_destroy(spec);
     return rc;
 }

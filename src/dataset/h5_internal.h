@@ -39,6 +39,19 @@ hid_t reb__ds_impact_type(void);
 void reb__ds_row_from(reb__ds_row *r, const reb_dataset_spec *spec, const reb_ds_example *ex,
                       uint64_t offset, uint64_t impact_offset);
 
+/* SHA256SUMS: the SHA-256 of every file of a finished folder, in the format `sha256sum -c` reads
+ * ("<64 hex>  <name>" per line), written just before the file that marks completion
+ * (manifest.csv; windows.csv of a run to failure) and checked by reb_dataset_verify. */
+#define REB__DS_SUMS "SHA256SUMS"
+typedef struct {
+    char name[64];
+    char hex[65];
+} reb__ds_sum;
+/* The SHA-256 of out_dir/name into *out (REB_OK, REB_EIO). */
+int reb__ds_sum_file(const char *out_dir, const char *name, reb__ds_sum *out);
+/* Write out_dir/SHA256SUMS atomically. REB_OK, REB_EIO, REB_ENOMEM. */
+int reb__ds_write_sums(const char *out_dir, const reb__ds_sum *files, size_t n);
+
 /* Lock OUT for a run (io_internal.h's advisory folder lock): exclusive (a run to failure: one
  * process) or shared (the shards of one dataset). The exclusive lock is tried first either way and,
  * when no other run holds the folder, the temporaries of dead runs are removed under it before a

@@ -278,6 +278,14 @@ static int rtf_stream(const reb_dataset_spec *spec, const char *out_dir, reb_ds_
     f = -1;
     if (ce < 0) rc = reb__error(REB_EIO, "HDF5: cannot close '%s'", tmp);
     if (!rc) rc = reb__ds_publish(tmp, out_dir, "run.h5");
+    /* SHA256SUMS (run.h5, windows.csv from its text) before windows.csv, which marks completion */
+    reb__ds_sum sums[2];
+    if (!rc) rc = reb__ds_sum_file(out_dir, "run.h5", &sums[0]);
+    if (!rc) {
+        snprintf(sums[1].name, sizeof sums[1].name, "windows.csv");
+        reb_sha256(text, o, sums[1].hex);
+        rc = reb__ds_write_sums(out_dir, sums, 2);
+    }
     if (!rc) {
         snprintf(csv, sizeof csv, "%s/windows.csv", out_dir);
         rc = reb_file_write_atomic(csv, text, o);
