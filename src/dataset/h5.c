@@ -12,6 +12,7 @@
 #include <string.h>
 #include <sys/file.h>
 #include <sys/stat.h>
+#include <time.h>
 #include <unistd.h>
 #include <zlib.h>
 
@@ -187,6 +188,19 @@ void reb__ds_tmp_name(char *buf, size_t len, const char *dir, const char *name)
     snprintf(buf, len, "%s/.%s.tmp-%ld-hdf5ds", dir, name, (long)getpid());
 }
 
+/* The shared lock, tried for up to 2 s: another shard may hold the exclusive one for the few
+ * milliseconds of its sweep (a run that keeps it, an output set of another command, is refused). */
+static int ds_lock_shared(const char *dir, int *fd)
+{
+    int rc = REB_OK;
+    for (int k = 0; k < 40; k++) {
+        if ((rc = reb__dir_lock(dir, 0, fd)) == REB_OK) return REB_OK;
+        struct timespec ts = {0, 50000000L};
+        nanosleep(&ts, NULL);
+    }
+    return rc;
+}
+
 int reb__ds_lock(const char *dir, int exclusive, int *fd)
 {
     int rc = reb__dir_lock(dir, 1, fd);
@@ -195,11 +209,11 @@ int reb__ds_lock(const char *dir, int exclusive, int *fd)
         if (!exclusive && flock(*fd, LOCK_SH | LOCK_NB) != 0 && errno == EWOULDBLOCK) {
             reb__dir_unlock(*fd);
             *fd = -1;
-            return reb__dir_lock(dir, 0, fd);
+            return ds_lock_shared(dir, fd);
         }
         return REB_OK;
     }
-    return exclusive ? rc : reb__dir_lock(dir, 0, fd);
+    return exclusive ? rc : ds_lock_shared(dir, fd);
 }
 
 int reb__ds_publish(const char *tmp, const char *dir, const char *name)

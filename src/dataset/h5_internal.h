@@ -55,7 +55,8 @@ int reb__ds_write_sums(const char *out_dir, const reb__ds_sum *files, size_t n);
 /* Lock OUT for a run (io_internal.h's advisory folder lock): exclusive (a run to failure: one
  * process) or shared (the shards of one dataset). The exclusive lock is tried first either way and,
  * when no other run holds the folder, the temporaries of dead runs are removed under it before a
- * shared lock takes its place. *fd (close with reb__dir_unlock) holds the lock. REB_OK, or REB_EIO
+ * shared lock takes its place (tried for up to 2 s: another shard holds the exclusive one during
+ * its own sweep). *fd (close with reb__dir_unlock) holds the lock. REB_OK, or REB_EIO
  * "'OUT' is in use by another rebsim run" (an output set of another command, or another run to
  * failure, holds it). */
 int reb__ds_lock(const char *dir, int exclusive, int *fd);
