@@ -639,6 +639,30 @@ static void options_for_fields(char *dst, size_t cap, const char *msg)
     dst[k] = '\0';
 }
 
+/* meta.json records the run as JSON, whose strings are UTF-8: a file name of other bytes (jansson
+ * refused it, and meta.json came out without "parameters") is refused before anything is done, with
+ * the bad bytes shown as \xNN. Returns 0 or -1 (message printed). */
+static int utf8_options(const gen_params *p)
+{
+    const struct {
+        const char *opt, *v;
+    } s[] = {{"--pulse", p->pulse_path},   {"--speed-file", p->speed_path}, {"--background", p->background_path},
+             {"--pulse-variable", p->pulse_variable}, {"--bearing", p->bearing}, {"--fault", p->fault},
+             {"--speed-unit", p->speed_unit}, {"--format", p->format}};
+    for (size_t i = 0; i < sizeof s / sizeof s[0]; i++) {
+        size_t at = 0;
+        if (!s[i].v || reb_utf8_valid(s[i].v, &at)) continue;
+        char shown[400];
+        size_t k = 0;
+        for (const unsigned char *c = (const unsigned char *)s[i].v; *c && k + 5 < sizeof shown; c++)
+            k += (size_t)snprintf(shown + k, sizeof shown - k, *c >= 0x20 && *c < 0x7F ? "%c" : "\\x%02x", *c);
+        cli_error(CMD, "%s '%s': not valid UTF-8 (byte %zu); meta.json records it as JSON text, which must be UTF-8: "
+                  "rename the file, or give it through a link with a UTF-8 name", s[i].opt, shown, at);
+        return -1;
+    }
+    return 0;
+}
+
 static int run(gen_params *p, const char *outdir, int quiet, int plot)
 {
     int status = REB_EXIT_FAIL;
@@ -652,6 +676,7 @@ static int run(gen_params *p, const char *outdir, int quiet, int plot)
     gen_plot gp;
     memset(&gp, 0, sizeof gp);
 
+    if (utf8_options(p) != 0) goto done;
     /* from the command line or a meta.json alike: 2^61 samples overflowed the block allocation */
     if (p->block < 1 || p->block > GEN_BLOCK_MAX) {
         cli_error(CMD, "--block %zu: must be 1 .. %zu samples", p->block, (size_t)GEN_BLOCK_MAX);
@@ -730,9 +755,14 @@ static int run(gen_params *p, const char *outdir, int quiet, int plot)
     meta = json_object();
     json_object_set_new(meta, "rebsim_version", json_string(reb_version()));
     json_object_set_new(meta, "model", json_string("hybrid model, Jablonski 2022, Energies 15(13) 4819"));
-    json_object_set_new(meta, "parameters", gen_params_to_json(p));
-    json_object_set_new(meta, "pulse", pulse_provenance(p, &pulse));
-    json_object_set_new(meta, "inputs", inputs); /* input files with their checksums */
+    /* each part must be there: jansson drops a value it cannot represent (set_new of NULL fails) */
+    if (json_object_set_new(meta, "parameters", gen_params_to_json(p)) != 0 ||
+        json_object_set_new(meta, "pulse", pulse_provenance(p, &pulse)) != 0 ||
+        json_object_set_new(meta, "inputs", inputs) != 0) { /* input files with their checksums */
+        inputs = NULL;
+        cli_error(CMD, "meta.json: a parameter cannot be recorded as JSON");
+        goto done;
+    }
     inputs = NULL;
     json_t *summary = json_object();
     json_object_set_new(summary, "samples", json_integer((json_int_t)reb_synth_length(s)));

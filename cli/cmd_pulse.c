@@ -104,6 +104,16 @@ static void json_string(const char *s)
     putchar('"');
 }
 
+/* --json prints file names as JSON strings, which must be UTF-8: a name of other bytes is refused
+ * before any work (it would make the report unreadable JSON). 0, or -1 with the message printed. */
+static int json_name_ok(int json, const char *what, const char *name)
+{
+    if (!json || !name || reb_utf8_valid(name, NULL)) return 0;
+    cli_error(CMD, "--json: the %s file name is not valid UTF-8, which JSON strings must be: rename the file or "
+              "give it through a link with a UTF-8 name", what);
+    return -1;
+}
+
 /* ---- shared: reading a signal file */
 
 typedef struct {
@@ -512,6 +522,8 @@ static int cmd_select(int argc, char **argv)
         cli_error(CMD, "--plot needs -o PULSE: the figures are written beside it");
         return REB_EXIT_USAGE;
     }
+    if (json_name_ok(a.json, "recording", p.positional[1]) || json_name_ok(a.json, "output", a.out))
+        return REB_EXIT_USAGE;
     return run_select(p.positional[1], &a);
 }
 
@@ -724,6 +736,7 @@ static int cmd_inspect(int argc, char **argv)
         cli_error(CMD, "--plot draws at most %d lengths (got %zu)", INSPECT_PLOT_MAX, nl);
         goto out;
     }
+    if (json_name_ok(json, "pulse", p.positional[1])) goto out;
     ex = run_inspect(p.positional[1], &in, lengths ? lengths : inspect_lengths,
                      lengths ? nl : sizeof inspect_lengths / sizeof *inspect_lengths, max_peaks, hw,
                      floor_db, exp_end, json, plot_dir);

@@ -151,6 +151,20 @@ has_tmp "$d" && bad "dataset SIGINT left temporaries: $(ls -A "$d" | tr '\n' ' '
 "$REB" dataset "$tmp/long.json" -o "$d" --resume --quiet > /dev/null 2>&1 && "$REB" dataset --verify "$d" > /dev/null 2>&1 \
   && ok || bad "dataset after SIGINT: --resume and --verify failed"
 
+# --- non-UTF-8 file names (issue 14 item 8): generate refuses them up front, since meta.json records
+# paths as JSON text (before, it exited 0 with a meta.json lacking "parameters"); paper draws the
+# name with '?' for the bad bytes (before, PLplot failed late: "UTF-8 string is malformed")
+"$REB" generate --duration 0.2 -o "$tmp/p8" --quiet || bad "utf8: making a pulse failed"
+bad_name="$tmp/$(printf 'pulse\377\376.wav')"
+cp "$tmp/p8/signal.wav" "$bad_name"
+refused utf8_pulse 10 "--pulse '.*pulse.xff.xfe.wav': not valid UTF-8 (byte" generate --pulse "$bad_name" --duration 0.1
+"$REB" paper --pulse "$bad_name" -o "$tmp/paper8" > /dev/null 2> "$tmp/paper8.err" && [ -s "$tmp/paper8/fig04_decay.png" ] \
+  && [ -s "$tmp/paper8/report.md" ] && ok || bad "paper with a non-UTF-8 pulse name: $(cat "$tmp/paper8.err")"
+
+"$REB" pulse inspect "$bad_name" --json > "$tmp/pj.out" 2> "$tmp/pj.err"
+[ $? -ne 0 ] && [ ! -s "$tmp/pj.out" ] && grep -q -- "--json: the pulse file name is not valid UTF-8" "$tmp/pj.err" && ok \
+  || bad "pulse inspect --json with a non-UTF-8 name: $(cat "$tmp/pj.err")"
+
 # --- dataset --verify covers every file: one flipped byte anywhere in spec.json, a chunk, index.h5
 # or manifest.csv, a changed label, a missing file: each fails verify (issue 14 item 6; before, a
 # flip was found 1/10 in manifest.csv, 0/5 in index.h5, and a changed label passed)

@@ -1375,6 +1375,29 @@ static void test_text_quoted_cells(void **state)
     reb_table_free(&t);
 }
 
+/* UTF-8 validity (RFC 3629) and the '?' replacement used for figure text. */
+static void test_utf8(void **state)
+{
+    (void)state;
+    size_t at = 99;
+    assert_true(reb_utf8_valid("plain.wav", &at));
+    assert_true(reb_utf8_valid("\xc3\xa9t\xc3\xa9 \xe2\x9c\x93 \xf0\x9f\x94\xa7", NULL)); /* é, ✓, a 4-byte one */
+    const struct {
+        const char *s;
+        size_t at;
+    } bad[] = {{"a\xff", 1},          {"\xc0\x80", 0},          {"ab\xed\xa0\x80", 2}, /* overlong NUL, surrogate */
+               {"\xf5\x80\x80\x80", 0}, {"x\xe2\x9c", 1},          {"\x80", 0}};          /* > U+10FFFF, cut, lone */
+    for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) {
+        assert_false(reb_utf8_valid(bad[i].s, &at));
+        assert_int_equal(at, bad[i].at);
+    }
+    char out[32];
+    assert_int_equal(reb_utf8_sanitize("pulse\xff\xfe\xc3\xa9.wav", out, sizeof out), 13);
+    assert_string_equal(out, "pulse??\xc3\xa9.wav");
+    assert_int_equal(reb_utf8_sanitize("\xc3\xa9\xc3\xa9", out, 4), 2); /* cut at a whole character */
+    assert_string_equal(out, "\xc3\xa9");
+}
+
 /* A pid that no process has: a child that has exited and been reaped. */
 static long dead_pid(void)
 {
@@ -1610,6 +1633,7 @@ int main(void)
         cmocka_unit_test_setup_teardown(test_read_huge_values, setup, teardown),
         cmocka_unit_test_setup_teardown(test_outset_lock_and_sweep, setup, teardown),
         cmocka_unit_test_setup_teardown(test_text_quoted_cells, setup, teardown),
+        cmocka_unit_test(test_utf8),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -198,6 +198,15 @@ int reb_speed_file_read(const char *path, const char *unit, double **t_s, double
 #define REB_FORMAT_DOUBLE_MAX 32
 size_t reb_format_double(double v, char *buf);
 
+/* 1 when the NUL-terminated s is well-formed UTF-8 (RFC 3629: no overlong forms, no surrogates,
+ * nothing above U+10FFFF), else 0 with *bad_at (may be NULL) = the byte offset of the first bad
+ * sequence. File names may hold any bytes; JSON (meta.json) and the figures' text need UTF-8. */
+int reb_utf8_valid(const char *s, size_t *bad_at);
+/* Copy s into out[cap] (cap >= 1) with every byte of a malformed sequence replaced by '?', cut at
+ * a whole character when out is too small; always NUL-terminated. Returns the length written. For
+ * text that is only shown (figure labels), never for text that must name a file. */
+size_t reb_utf8_sanitize(const char *s, char *out, size_t cap);
+
 /* ------------------------------------------------------------------------------------------------
  * Writing: streaming array writers
  * --------------------------------------------------------------------------------------------- */

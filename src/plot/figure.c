@@ -9,6 +9,7 @@
 #include <string.h>
 
 #include "core/error_internal.h"
+#include "rebsim/io.h"
 #include "plot/plot_internal.h"
 
 #define REB__MAX_PANELS 8
@@ -38,7 +39,9 @@ reb_series_opts reb_series_opts_default(void)
     return o;
 }
 
-/* strdup is POSIX, not C11; NULL stays NULL. *ok is cleared on allocation failure. */
+/* A copy of s for drawing; NULL stays NULL. *ok is cleared on allocation failure. Malformed UTF-8
+ * (a file name of arbitrary bytes in a footer) becomes '?': PLplot refuses it when the figure is
+ * rendered ("UTF-8 string is malformed"), late and for the whole figure. */
 static char *dup_text(const char *s, int *ok)
 {
     if (!s) return NULL;
@@ -48,7 +51,7 @@ static char *dup_text(const char *s, int *ok)
         *ok = 0;
         return NULL;
     }
-    memcpy(d, s, n);
+    reb_utf8_sanitize(s, d, n);
     return d;
 }
 
