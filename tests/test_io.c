@@ -12,6 +12,8 @@
 #include <stdlib.h>
 #include <string.h>
 #include <dirent.h>
+#include <signal.h>
+#include <sys/resource.h>
 #include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -1398,6 +1400,52 @@ static void test_utf8(void **state)
     assert_string_equal(out, "\xc3\xa9");
 }
 
+/* A full disk mid-write (issue 14 item 9: the message read "System error : No space left on
+ * device.", libsndfile's text passed through): a file size limit gives the same failure of
+ * write(2) (EFBIG) without a small file system. In a child process, so the limit stays there. The
+ * message names the file and the system's reason, once, without libsndfile's wording; every
+ * format alike; nothing is left in the folder. */
+static void test_write_fails_cleanly(void **state)
+{
+    fixture *f = *state;
+    static const reb_out_format fmts[] = {REB_OUT_WAV, REB_OUT_F32, REB_OUT_CSV, REB_OUT_MAT};
+    for (size_t k = 0; k < 4; k++) {
+        int pipefd[2];
+        assert_int_equal(pipe(pipefd), 0);
+        pid_t c = fork();
+        assert_true(c >= 0);
+        if (c == 0) {
+            close(pipefd[0]);
+            signal(SIGXFSZ, SIG_IGN);
+            struct rlimit rl = {65536, 65536};
+            setrlimit(RLIMIT_FSIZE, &rl);
+            enum { N = 200000 };
+            double *x = calloc(N, sizeof *x);
+            char path[4200];
+            snprintf(path, sizeof path, "%s/full%s", f->dir, reb_out_format_ext(fmts[k]));
+            int rc = x ? reb_signal_write(path, fmts[k], "x", x, N, 25000) : REB_ENOMEM;
+            char msg[600];
+            int len = snprintf(msg, sizeof msg, "%d|%s", rc, reb_last_error());
+            if (write(pipefd[1], msg, (size_t)len) != len) _exit(3);
+            _exit(0);
+        }
+        close(pipefd[1]);
+        char msg[600] = "";
+        ssize_t got = read(pipefd[0], msg, sizeof msg - 1);
+        close(pipefd[0]);
+        int st;
+        assert_int_equal(waitpid(c, &st, 0), c);
+        assert_true(got > 0);
+        msg[got] = '\0';
+        print_message("%s: %s\n", reb_out_format_ext(fmts[k]), msg);
+        assert_int_equal(atoi(msg), REB_EIO);
+        assert_non_null(strstr(msg, "File too large"));
+        assert_null(strstr(msg, "System error"));
+        assert_true(msg[strlen(msg) - 1] != '.');
+        assert_int_equal(test_dir_count(f->dir), 0);
+    }
+}
+
 /* A pid that no process has: a child that has exited and been reaped. */
 static long dead_pid(void)
 {
@@ -1634,6 +1682,7 @@ int main(void)
         cmocka_unit_test_setup_teardown(test_outset_lock_and_sweep, setup, teardown),
         cmocka_unit_test_setup_teardown(test_text_quoted_cells, setup, teardown),
         cmocka_unit_test(test_utf8),
+        cmocka_unit_test_setup_teardown(test_write_fails_cleanly, setup, teardown),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -85,6 +85,17 @@ static int reb__valid_mat_name(const char *s)
     return 1;
 }
 
+/* Why a libsndfile call failed: the system's reason when it was one (the errno just after the
+ * call; libsndfile's own text reads "System error : No space left on device."), else its text. */
+static const char *reb__sf_reason(SNDFILE *sf, int sys_errno, char *buf, size_t len)
+{
+    if (sf_error(sf) == SF_ERR_SYSTEM && sys_errno) return reb__strerror(sys_errno, buf, len);
+    snprintf(buf, len, "%s", sf_strerror(sf));
+    size_t n = strlen(buf);
+    while (n && (buf[n - 1] == '.' || buf[n - 1] == '\n')) buf[--n] = '\0';
+    return buf;
+}
+
 static int reb__fail(reb_writer *w, int rc)
 {
     w->state = REB__W_FAILED;
@@ -323,8 +334,12 @@ int reb_writer_write(reb_writer *w, const double *x, size_t n_frames)
                               isfinite(x[i]) ? ", beyond the float32 range" : "");
     switch (w->fmt) {
     case REB_OUT_WAV:
-        if (sf_writef_double(w->sf, x, (sf_count_t)n_frames) != (sf_count_t)n_frames)
-            return reb__fail(w, reb__error(REB_EIO, "cannot write '%s': %s", w->path, sf_strerror(w->sf)));
+        errno = 0;
+        if (sf_writef_double(w->sf, x, (sf_count_t)n_frames) != (sf_count_t)n_frames) {
+            char eb[128];
+            return reb__fail(w, reb__error(REB_EIO, "cannot write '%s': %s", w->path,
+                                           reb__sf_reason(w->sf, errno, eb, sizeof eb)));
+        }
         break;
     case REB_OUT_F32:
         for (size_t i = 0; i < nv;) {
@@ -411,9 +426,14 @@ static int reb__writer_finish(reb_writer *w)
     if (w->state != REB__W_OPEN) return reb__error(REB_EINVAL, "output '%s': already committed", w->path);
     switch (w->fmt) {
     case REB_OUT_WAV: {
-        int e = sf_close(w->sf);
+        errno = 0;
+        int e = sf_close(w->sf), sys = errno;
         w->sf = NULL;
-        if (e != 0) rc = reb__error(REB_EIO, "cannot finish '%s': %s", w->path, sf_error_number(e));
+        if (e != 0) {
+            char eb[128];
+            rc = reb__error(REB_EIO, "cannot finish '%s': %s", w->path,
+                            e == SF_ERR_SYSTEM && sys ? reb__strerror(sys, eb, sizeof eb) : sf_error_number(e));
+        }
         int rs = reb__fsync_close(w->fd, w->path);
         w->fd = -1;
         if (rc == REB_OK) rc = rs;
