@@ -1506,6 +1506,36 @@ static void test_outset_lock_and_sweep(void **state)
     reb_outset_destroy(a);
 }
 
+/* An audio header's frame count is a claim too: a 1.3 KB FLAC announcing 2^36 - 1 frames had
+ * 512 GiB allocated for them ("out of memory allocating 549755813880 bytes") before anything was
+ * decoded. The buffer grows with what is decoded; the file is "truncated". */
+static void test_read_audio_claimed_frames(void **state)
+{
+    fixture *f = *state;
+    double x[1000];
+    make_signal(x, 1000);
+    for (size_t i = 0; i < 1000; i++) x[i] *= 0.1;
+    put_sndfile(at(f, "small.flac"), SF_FORMAT_FLAC | SF_FORMAT_PCM_16, 8000, 1, x, 1000);
+    FILE *fp = fopen(f->path, "rb");
+    assert_non_null(fp);
+    unsigned char b[8192];
+    size_t n = fread(b, 1, sizeof b, fp);
+    fclose(fp);
+    assert_true(n > 26 && memcmp(b, "fLaC", 4) == 0);
+    b[21] = (unsigned char)((b[21] & 0xF0u) | 0x0Fu); /* STREAMINFO total samples: 36 bits of ones */
+    memset(b + 22, 0xFF, 4);
+    put_bytes(at(f, "huge.flac"), b, n);
+    reb_signal s;
+    expect_error(reb_signal_read(&s, f->path, NULL), REB_EFORMAT, "truncated: only 1000 of 68719476735 frames");
+    assert_null(strstr(reb_last_error(), "memory"));
+    /* a region inside what the file holds still reads */
+    reb_read_options o = reb_read_options_default();
+    o.length_s = 0.1;
+    assert_int_equal(reb_signal_read(&s, f->path, &o), REB_OK);
+    assert_int_equal(s.n, 800);
+    reb_signal_free(&s);
+}
+
 /* A small MAT v5 file builder for crafted (lying) files: little-endian, elements appended to buf. */
 typedef struct {
     unsigned char b[8192];
@@ -1679,6 +1709,7 @@ int main(void)
         cmocka_unit_test_setup_teardown(test_read_npy_claimed_size, setup, teardown),
         cmocka_unit_test_setup_teardown(test_read_mat_hostile, setup, teardown),
         cmocka_unit_test_setup_teardown(test_read_huge_values, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_read_audio_claimed_frames, setup, teardown),
         cmocka_unit_test_setup_teardown(test_outset_lock_and_sweep, setup, teardown),
         cmocka_unit_test_setup_teardown(test_text_quoted_cells, setup, teardown),
         cmocka_unit_test(test_utf8),

@@ -243,8 +243,16 @@ int reb__read_sndfile(const char *path, const reb_read_options *opt, double **x,
         goto done;
     }
     size_t total = (size_t)info.frames, i0, cnt;
-    rc = reb__region(path, opt, (double)info.samplerate, total, fs_hz, &i0, &cnt, &y);
+    rc = reb__resolve_fs(path, (double)info.samplerate, opt->fs_hz, fs_hz);
+    if (rc == REB_OK) rc = reb__cut_range(path, opt, *fs_hz, total, &i0, &cnt);
     if (rc) goto done;
+    /* The header's frame count is a claim (a FLAC or Ogg stream of a few bytes may announce 2^36
+     * frames): the buffer grows with the frames actually decoded, at most twice what they need. */
+    size_t cap = cnt < 65536 ? cnt : 65536;
+    if (!(y = reb__malloc_array(cap, sizeof *y))) {
+        rc = REB_ENOMEM;
+        goto done;
+    }
     const size_t chunk = 4096;
     buf = reb__malloc_array(chunk, nch * sizeof *buf);
     if (!buf) {
@@ -265,8 +273,18 @@ int reb__read_sndfile(const char *path, const reb_read_options *opt, double **x,
         }
         if (got <= 0) {
             rc = reb__error(REB_EFORMAT, "%s: truncated: only %zu of %zu frames could be read (%s)", path,
-                            i0 + k, total, sf_strerror(sf));
+                            i0 + k, total, sf_error(sf) ? sf_strerror(sf) : "the data end there");
             goto done;
+        }
+        if (k + (size_t)got > cap) {
+            size_t nc = cap > cnt / 2 ? cnt : 2 * cap;
+            double *ny = reb__realloc_array(y, nc, sizeof *y);
+            if (!ny) {
+                rc = REB_ENOMEM;
+                goto done;
+            }
+            y = ny;
+            cap = nc;
         }
         for (size_t j = 0; j < (size_t)got; j++)
             y[k + j] = buf[j * nch + opt->channel];
