@@ -13,6 +13,9 @@
 #include <string.h>
 #include <unistd.h>
 
+#include <hdf5.h>
+
+#include "dataset/h5_internal.h"
 #include "rebsim/bearing.h"
 #include "rebsim/dataset.h"
 #include "rebsim/error.h"
@@ -366,6 +369,47 @@ static void test_run_cancel(void **state)
     reb_dataset_spec_destroy(s);
 }
 
+/* A chunk whose table claims 10^10 samples for an example (a crafted or corrupted file): verify
+ * reports that example and --wav's reader refuses it, before a 40 GB buffer is sized by the
+ * claim. */
+static void test_verify_lying_table(void **state)
+{
+    (void)state;
+    reb_dataset_spec *s = parse_ok(spec_gen);
+    char *d = test_mkdtemp("dslie");
+    run_into(s, d, 1, 0, 1);
+    int complete = 0;
+    assert_int_equal(reb_dataset_write_manifest(s, d, &complete), REB_OK);
+    char path[4200];
+    snprintf(path, sizeof path, "%s/data-000000.h5", d);
+    reb__ds_row *rows;
+    size_t m;
+    uint64_t first;
+    assert_int_equal(reb__ds_read_table(path, &rows, &m, &first), REB_OK);
+    rows[1].n_samples = 10000000000ull;
+    H5Eset_auto2(H5E_DEFAULT, NULL, NULL);
+    hid_t f = H5Fopen(path, H5F_ACC_RDWR, H5P_DEFAULT), dt = H5Dopen2(f, "examples", H5P_DEFAULT), rt = reb__ds_row_type();
+    assert_true(f >= 0 && dt >= 0);
+    assert_true(H5Dwrite(dt, rt, H5S_ALL, H5S_ALL, H5P_DEFAULT, rows) >= 0);
+    H5Tclose(rt);
+    H5Dclose(dt);
+    H5Fclose(f);
+    free(rows);
+    reb_dataset_verify_report r;
+    assert_int_equal(reb_dataset_verify(d, &r), REB_OK);
+    assert_true(r.bad_checksum >= 1 && r.files_bad >= 1);
+    if (!strstr(r.detail, "claims 10000000000 samples")) fail_msg("detail: %s", r.detail);
+    float *x = NULL;
+    size_t n = 0;
+    reb_clear_error();
+    assert_int_equal(reb_dataset_read_example(s, d, 1, &x, &n, NULL, NULL), REB_EFORMAT);
+    assert_non_null(strstr(reb_last_error(), "more than the file can hold"));
+    assert_null(x);
+    test_rmtree(d);
+    free(d);
+    reb_dataset_spec_destroy(s);
+}
+
 static void test_run_threads_verify(void **state)
 {
     (void)state;
@@ -658,6 +702,7 @@ int main(void)
         cmocka_unit_test(test_rtf_severity),    cmocka_unit_test(test_generate_physics),
         cmocka_unit_test(test_run_threads_verify), cmocka_unit_test(test_flat_and_file_pulse),
         cmocka_unit_test(test_run_cancel),
+        cmocka_unit_test(test_verify_lying_table),
         cmocka_unit_test(test_rtf_run),         cmocka_unit_test(test_long_rows),
         cmocka_unit_test(test_background_real),
     };

@@ -492,6 +492,18 @@ int reb_dataset_write_example(const reb_dataset_spec *spec, const reb_ds_example
  * Reading
  * ------------------------------------------------------------------------------------------ */
 
+/* What one read from the HDF5 file at path may honestly need in memory: deflate expands at most
+ * 1032 : 1, so a table or signal claiming more than 1032 x the file size (plus 1 MiB for small
+ * files) is a lie of the file's metadata (a crafted chunk claiming 10^9 rows), refused before any
+ * allocation. */
+static uint64_t h5_read_cap(const char *path)
+{
+    struct stat st;
+    if (stat(path, &st) != 0 || st.st_size < 0) return 0;
+    const uint64_t sz = (uint64_t)st.st_size;
+    return sz > UINT64_MAX / 2048u ? UINT64_MAX : sz * 1032u + (1u << 20);
+}
+
 int reb__ds_read_table(const char *path, reb__ds_row **rows, size_t *n, uint64_t *first)
 {
     *rows = NULL;
@@ -512,6 +524,9 @@ int reb__ds_read_table(const char *path, reb__ds_row **rows, size_t *n, uint64_t
         H5Sclose(sp);
         if (dims[0] != m) rc = reb__error(REB_EFORMAT, "'%s': table has %llu rows, n_examples %llu", path,
                                           (unsigned long long)dims[0], (unsigned long long)m);
+        else if (m > h5_read_cap(path) / sizeof(reb__ds_row))
+            rc = reb__error(REB_EFORMAT, "'%s': the table claims %llu rows, more than the file can hold", path,
+                            (unsigned long long)m);
     }
     if (!rc) {
         *rows = reb__calloc_array(m ? m : 1, sizeof **rows);
@@ -544,10 +559,25 @@ static int check_signals(const char *path, const reb__ds_row *rows, size_t m, si
     hid_t d = H5Dopen2(f, flat ? "signals_flat" : "signals", H5P_DEFAULT);
     int rc = d < 0 ? reb__error(REB_EFORMAT, "'%s': no signal dataset", path) : REB_OK;
     hid_t fsp = d >= 0 ? H5Dget_space(d) : -1;
+    hsize_t ext[2] = {0, 0};
+    if (fsp >= 0 && H5Sget_simple_extent_ndims(fsp) == (flat ? 1 : 2)) H5Sget_simple_extent_dims(fsp, ext, NULL);
+    const uint64_t read_cap = h5_read_cap(path);
     float *buf = NULL;
     size_t cap = 0;
     for (size_t k = 0; !rc && k < m; k++) {
         size_t n = (size_t)rows[k].n_samples;
+        /* a row's length against the dataset and the file, before the buffer is sized by it */
+        int fits = flat ? rows[k].offset <= ext[0] && rows[k].n_samples <= ext[0] - rows[k].offset
+                        : k < ext[0] && rows[k].n_samples <= ext[1];
+        if (!fits || rows[k].n_samples > read_cap / sizeof(float)) {
+            if (*first_bad < 0) {
+                *first_bad = (long)rows[k].example;
+                snprintf(detail, dlen, "example %llu: its table row claims %llu samples the signal dataset does not "
+                         "hold", (unsigned long long)rows[k].example, (unsigned long long)rows[k].n_samples);
+            }
+            (*bad)++;
+            continue;
+        }
         if (n > cap) {
             float *nb = reb__realloc_array(buf, n, sizeof(float));
             if (!nb) {
@@ -641,6 +671,10 @@ int reb_dataset_read_example(const reb_dataset_spec *spec, const char *out_dir, 
         return reb__error(REB_EFORMAT, "'%s': row %zu does not hold example %zu", path, k, i);
     }
     size_t ns = (size_t)rows[k].n_samples;
+    if (rows[k].n_samples > h5_read_cap(path) / sizeof(float)) {
+        free(rows);
+        return reb__error(REB_EFORMAT, "'%s': example %zu claims %zu samples, more than the file can hold", path, i, ns);
+    }
     float *buf = reb__malloc_array(ns ? ns : 1, sizeof(float));
     hid_t f = buf ? H5Fopen(path, H5F_ACC_RDONLY, H5P_DEFAULT) : -1;
     int flat = f >= 0 && H5Lexists(f, "signals_flat", H5P_DEFAULT) > 0;
