@@ -93,17 +93,17 @@ static void help(void)
     printf("model:\n"
            "  --mode M                paper (pulse trimmed to its period) or overlap (full decay) [paper]\n"
            "  --amplitude A           frf (FRF at the shaft speed, 1 at the mean speed), none, power [frf]\n"
-           "  --amp-power K           power: amplitude (f / f_mean)^K [%g]\n"
+           "  --amp-power K           power: amplitude (f / f_mean)^K, -20 <= K <= 20 [%g]\n"
            "  --load-zone D           inner race: load-zone modulation depth by shaft angle, 0..1 [%g]\n"
            "  --cage-mod D            rolling element: modulation depth at cage rate, 0..1 [%g]\n"
            "  --cage-order X          cage order for --cage-mod [FTF of the bearing, else %g]\n"
-           "  --amp-scatter S         relative std of random amplitude scatter [%g]\n"
-           "  --snr DB                add Gaussian noise at this SNR in dB [none]\n"
+           "  --amp-scatter S         relative std of random amplitude scatter, 0 .. 100 [%g]\n"
+           "  --snr DB                add Gaussian noise at this SNR in dB, -200 .. 400 [none]\n"
            "  --noise-seed N          seed of noise and amplitude scatter [%llu]\n"
            "  --background FILE       add a recorded background signal (any readable format,\n"
            "                          resampled to --fs, repeated when shorter)\n"
            "  --background-fs HZ      rate of a headerless or one-column background file\n"
-           "  --background-gain G     gain of the background [%g]\n",
+           "  --background-gain G     gain of the background, |G| <= 1e9 [%g]\n",
            d.amp_power, d.load_zone_depth, d.cage_mod_depth, d.cage_order, d.amp_scatter,
            (unsigned long long)d.noise_seed, d.background_gain);
     printf("figures (--plot), each as .png and .svg (1200 px wide), footer naming the base pulse\n"

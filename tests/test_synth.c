@@ -593,6 +593,14 @@ static void test_invalid_config(void **state)
     BAD((c.speed.kind = REB_SPEED_RANDOM, c.speed.random_bw_hz = 1e12), REB_EINVAL, "random_bw_hz");
     BAD(c.speed.fm_rate_hz = 2e4, REB_EINVAL, "fm_rate_hz");
     BAD(c.impacts.order = 1e6, REB_EINVAL, "order");
+    /* found by the meta.json fuzz target: amp_scatter 1e307 made every sample inf; the amplitude
+     * chain has ranges now (the same as a dataset spec's where it has one) */
+    BAD(c.amp_scatter = 1e307, REB_EINVAL, "amp_scatter");
+    BAD(c.amp_scatter = 101.0, REB_EINVAL, "amp_scatter");
+    BAD((c.amp = REB_AMP_POWER, c.amp_power = 1e300), REB_EINVAL, "amp_power");
+    BAD(c.snr_db = -1e300, REB_EINVAL, "snr_db");
+    BAD(c.snr_db = 401.0, REB_EINVAL, "snr_db");
+    BAD(c.background_gain = 1e300, REB_EINVAL, "background_gain");
     /* the limit itself: order x highest speed = fs / 2 is still allowed, just above is not */
     c = d;
     c.speed.kind = REB_SPEED_CONSTANT;
@@ -602,6 +610,35 @@ static void test_invalid_config(void **state)
     c.speed.shaft_hz = nextafter(c.speed.shaft_hz, INFINITY);
     expect_invalid(&c, REB_EINVAL, "fs_hz / 2");
 #undef BAD
+}
+
+/* A signal that could overflow is refused at create, once (found by fuzzing: inf samples). */
+static void test_create_refuses_overflow(void **state)
+{
+    (void)state;
+    reb_gen_config c = reb_gen_config_default();
+    c.mode = REB_PULSE_OVERLAP;
+    c.amp = REB_AMP_NONE;
+    enum { NPL = 2000 }; /* 0.08 s: at 4.88 x 22.2 Hz some 9 of them overlap */
+    static double p[NPL];
+    for (size_t i = 0; i < NPL; i++) p[i] = 5e299 * (i % 7 == 0 ? 1.0 : -0.5);
+    reb_synth *s = (reb_synth *)0x1;
+    reb_clear_error();
+    assert_int_equal(reb_synth_create(&s, &c, p, NPL), REB_EINVAL);
+    assert_null(s);
+    assert_non_null(strstr(reb_last_error(), "could reach"));
+    for (size_t i = 0; i < NPL; i++) p[i] *= 1e-290; /* the same shape at 5e9 is fine */
+    assert_int_equal(reb_synth_create(&s, &c, p, NPL), REB_OK);
+    const double bg[3] = {1e300, 0, -1};
+    c.background_gain = 10.0;
+    assert_int_equal(reb_synth_set_background(s, bg, 3), REB_OK); /* the gain of the config at create: 1 */
+    reb_synth_destroy(s);
+    c.background_gain = 1e9;
+    assert_int_equal(reb_synth_create(&s, &c, p, NPL), REB_OK);
+    reb_clear_error();
+    assert_int_equal(reb_synth_set_background(s, bg, 3), REB_EINVAL);
+    assert_non_null(strstr(reb_last_error(), "overflow"));
+    reb_synth_destroy(s);
 }
 
 static void test_invalid_create(void **state)
@@ -748,6 +785,7 @@ int main(void)
         cmocka_unit_test(test_impact_buffer_limits),
         cmocka_unit_test(test_invalid_config),
         cmocka_unit_test(test_invalid_create),
+        cmocka_unit_test(test_create_refuses_overflow),
         cmocka_unit_test(test_cli_formats_round_trip),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

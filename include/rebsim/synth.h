@@ -88,8 +88,9 @@ reb_gen_config reb_gen_config_default(void);
  * the highest speed: shaft_hz (constant), shaft_hz + |fm_amp_hz| (sine), max(start_hz, end_hz)
  * (ramp), random_max_hz, the table's largest row), a speed fluctuation above fs_hz / 2 (sine
  * fm_rate_hz with fm_amp_hz != 0, random_bw_hz with max > min), unknown mode
- * or amp, amp_power not finite, a depth outside [0, 1], cage_order <= 0 with cage modulation,
- * amp_scatter < 0, snr_db infinite, background_gain not finite. */
+ * or amp, amp_power outside [-20, 20], a depth outside [0, 1], cage_order <= 0 with cage
+ * modulation, amp_scatter outside [0, 100], snr_db outside [-200, 400] dB (NAN = no noise),
+ * |background_gain| above 1e9 (within these ranges no setting overflows the signal). */
 int reb_gen_config_validate(const reb_gen_config *cfg);
 
 typedef struct reb_synth reb_synth;
@@ -97,7 +98,9 @@ typedef struct reb_synth reb_synth;
 /* Create a generator. pulse[n_pulse] is the base pulse at cfg->fs_hz (copied; n_pulse >= 1, >= 2
  * for REB_AMP_FRF, finite samples). Allocates everything the stream needs (O(n_pulse) memory).
  * Returns REB_OK, REB_EINVAL (config, see reb_gen_config_validate; empty or non-finite pulse; FRF
- * zero at the mean speed; power law with mean speed 0; snr_db with a clean power of 0),
+ * zero at the mean speed; power law with mean speed 0; snr_db with a clean power of 0; a signal
+ * that could exceed 1e300: pulse peak x the largest amplitude over the speed range x (1 + 10
+ * amp_scatter) x the pulses that can overlap, plus 20 noise standard deviations),
  * REB_ERANGE (speed table span), REB_ENOMEM, REB_EINTERNAL (FFTW planning). */
 int reb_synth_create(reb_synth **out, const reb_gen_config *cfg, const double *pulse, size_t n_pulse);
 /* Accepts NULL. */
@@ -109,7 +112,7 @@ size_t reb_synth_length(const reb_synth *s);
 /* Optional recorded background (healthy machine) at cfg->fs_hz, added times background_gain and
  * repeated when shorter than the signal: y[j] += gain * bg[j mod n]. Copied; a second call
  * replaces the first. Call before the first block. REB_OK, REB_EINVAL (after the first block,
- * NULL or empty, a non-finite sample named), REB_ENOMEM. */
+ * NULL or empty, a non-finite sample named, gain x its peak overflowing the signal), REB_ENOMEM. */
 int reb_synth_set_background(reb_synth *s, const double *bg, size_t n);
 
 /* Streaming: produce the next block of at most n_max samples. Any of the output arrays may be

@@ -20,6 +20,14 @@
 #include "core/fftw_lock.h"
 #include "model/model_internal.h"
 
+/* Ranges of the amplitude chain (reb_gen_config_validate): within them no finite setting overflows. */
+#define REB__AMP_SCATTER_MAX 100.0
+#define REB__AMP_POWER_MAX 20.0
+#define REB__SNR_MIN_DB (-200.0)
+#define REB__SNR_MAX_DB 400.0
+#define REB__BG_GAIN_MAX 1e9
+/* The largest magnitude the signal may reach (a bound computed at create, set_background). */
+#define REB__SIGNAL_MAX 1e300
 #define REB__TWO_PI 6.283185307179586476925286766559
 /* Work buffer used when the caller does not want the signal itself (noise and overlap state must
  * still advance exactly as if it did). */
@@ -51,6 +59,7 @@ struct reb_synth {
     double h_ref;
     /* noise, scatter, background */
     double noise_sd, ref_power;
+    double bound; /* |signal| before the background stays below this (check_signal_bound) */
     gsl_rng *noise_rng, *scatter_rng;
     double *bg;
     size_t nbg;
@@ -124,6 +133,23 @@ static double highest_speed_hz(const reb_speed_config *sp, const char **fields)
     return 0.0;
 }
 
+/* The lowest shaft speed a (checked) profile config can reach. */
+static double lowest_speed_hz(const reb_speed_config *sp)
+{
+    switch (sp->kind) {
+    case REB_SPEED_CONSTANT: return sp->shaft_hz;
+    case REB_SPEED_SINE: return fmax(0.0, sp->shaft_hz - fabs(sp->fm_amp_hz));
+    case REB_SPEED_RAMP: return fmin(sp->start_hz, sp->end_hz);
+    case REB_SPEED_RANDOM: return sp->random_min_hz;
+    case REB_SPEED_TABLE: {
+        double m = INFINITY;
+        for (size_t i = 0; sp->table_hz && i < sp->table_n; i++) m = fmin(m, sp->table_hz[i]);
+        return isfinite(m) ? m : 0.0;
+    }
+    }
+    return 0.0;
+}
+
 /* Bounded work for huge finite parameters: every impact interval at least two samples (the impact
  * rate order x speed at most fs / 2) and no speed fluctuation above Nyquist. Beyond these a pulse
  * would be cut to one sample or none, the stream would hold more impacts than samples, and the
@@ -171,19 +197,25 @@ int reb_gen_config_validate(const reb_gen_config *cfg)
         return reb__error(REB_EINVAL, "generator: unknown pulse mode %d", (int)cfg->mode);
     if (cfg->amp != REB_AMP_FRF && cfg->amp != REB_AMP_NONE && cfg->amp != REB_AMP_POWER)
         return reb__error(REB_EINVAL, "generator: unknown amplitude mode %d", (int)cfg->amp);
-    if (cfg->amp == REB_AMP_POWER && !isfinite(cfg->amp_power))
-        return reb__error(REB_EINVAL, "generator: amp_power must be finite (got %g)", cfg->amp_power);
+    if (cfg->amp == REB_AMP_POWER && !(fabs(cfg->amp_power) <= REB__AMP_POWER_MAX))
+        return reb__error(REB_EINVAL, "generator: amp_power must lie in [-%g, %g] (got %g)", REB__AMP_POWER_MAX,
+                          REB__AMP_POWER_MAX, cfg->amp_power);
     if ((rc = check_unit("load_zone_depth", cfg->load_zone_depth)) != REB_OK) return rc;
     if ((rc = check_unit("cage_mod_depth", cfg->cage_mod_depth)) != REB_OK) return rc;
     if (cfg->cage_mod_depth > 0.0 && !(isfinite(cfg->cage_order) && cfg->cage_order > 0.0))
         return reb__error(REB_EINVAL, "generator: cage_order must be finite and > 0 with cage modulation (got %g)",
                           cfg->cage_order);
-    if (!isfinite(cfg->amp_scatter) || cfg->amp_scatter < 0.0)
-        return reb__error(REB_EINVAL, "generator: amp_scatter must be finite and >= 0 (got %g)", cfg->amp_scatter);
-    if (!isnan(cfg->snr_db) && !isfinite(cfg->snr_db))
-        return reb__error(REB_EINVAL, "generator: snr_db must be finite, or NAN for no noise (got %g)", cfg->snr_db);
-    if (!isfinite(cfg->background_gain))
-        return reb__error(REB_EINVAL, "generator: background_gain must be finite (got %g)", cfg->background_gain);
+    /* ranges of the amplitude chain, so that no finite setting overflows the signal (amp_scatter
+     * 1e307 made every sample inf); the same as a dataset spec's where it has one */
+    if (!(cfg->amp_scatter >= 0.0 && cfg->amp_scatter <= REB__AMP_SCATTER_MAX))
+        return reb__error(REB_EINVAL, "generator: amp_scatter must lie in [0, %g] (got %g)", REB__AMP_SCATTER_MAX,
+                          cfg->amp_scatter);
+    if (!isnan(cfg->snr_db) && !(cfg->snr_db >= REB__SNR_MIN_DB && cfg->snr_db <= REB__SNR_MAX_DB))
+        return reb__error(REB_EINVAL, "generator: snr_db must lie in [%g, %g] dB, or NAN for no noise (got %g)",
+                          REB__SNR_MIN_DB, REB__SNR_MAX_DB, cfg->snr_db);
+    if (!(fabs(cfg->background_gain) <= REB__BG_GAIN_MAX))
+        return reb__error(REB_EINVAL, "generator: background_gain must lie in [-%g, %g] (got %g)", REB__BG_GAIN_MAX,
+                          REB__BG_GAIN_MAX, cfg->background_gain);
     return REB_OK;
 }
 
@@ -520,6 +552,37 @@ int reb_synth_run(reb_synth *s, double *signal, double *marker, double *speed_hz
 
 /* ---- construction */
 
+/* A bound of |signal| before the background: the pulse's peak x the largest amplitude the law
+ * gives over the profile's speed range x (1 + 10 amp_scatter) (the scatter's factor beyond ten
+ * standard deviations does not occur) x the pulses that can overlap (overlap mode), plus 20 noise
+ * standard deviations. Beyond REB__SIGNAL_MAX the stream could overflow to inf: refused here, once,
+ * instead of samples that are not numbers (a pulse FRF of 1e-300 at the mean speed, 1e300 samples). */
+static int check_signal_bound(reb_synth *s)
+{
+    double peak = 0.0, amax = 1.0;
+    for (size_t i = 0; i < s->np; i++) peak = fmax(peak, fabs(s->pulse[i]));
+    const char *fields;
+    const double fhi = highest_speed_hz(&s->cfg.speed, &fields), flo = lowest_speed_hz(&s->cfg.speed);
+    if (s->cfg.amp == REB_AMP_FRF) {
+        double hmax = 0.0;
+        for (size_t k = 0; k < s->nb; k++) hmax = fmax(hmax, s->frf[k]);
+        amax = hmax / s->h_ref;
+    } else if (s->cfg.amp == REB_AMP_POWER) {
+        /* a stopped shaft makes no impact: the lowest speed that counts is a millionth of the mean */
+        const double lo = fmax(flo, 1e-6 * s->f_mean);
+        amax = fmax(pow(lo / s->f_mean, s->cfg.amp_power), pow(fhi / s->f_mean, s->cfg.amp_power));
+    }
+    const double over = s->cfg.mode == REB_PULSE_OVERLAP ? ceil((double)s->np * s->cfg.impacts.order * fhi / s->fs) + 1.0 : 1.0;
+    s->bound = peak * amax * (1.0 + 10.0 * s->cfg.amp_scatter) * over + 20.0 * s->noise_sd;
+    if (!(s->bound <= REB__SIGNAL_MAX))
+        return reb__error(REB_EINVAL,
+                          "generator: the signal could reach %g (base pulse peak %g x amplitude up to %g x scatter "
+                          "%g x %g overlapping pulses, plus noise): beyond the range of the outputs; scale the pulse "
+                          "or these parameters down",
+                          s->bound, peak, amax, 1.0 + 10.0 * s->cfg.amp_scatter, over);
+    return REB_OK;
+}
+
 static int check_pulse(const reb_gen_config *cfg, const double *pulse, size_t n)
 {
     if (!pulse || n == 0) return reb__error(REB_EINVAL, "generator: the base pulse is empty");
@@ -577,6 +640,7 @@ int reb_synth_create(reb_synth **out, const reb_gen_config *cfg, const double *p
     gsl_rng_set(s->noise_rng, (unsigned long)cfg->noise_seed);
     gsl_rng_set(s->scatter_rng, (unsigned long)(cfg->noise_seed ^ REB__SCATTER_SEED_XOR));
     if (!isnan(cfg->snr_db) && (rc = compute_ref_power(s)) != REB_OK) goto fail;
+    if ((rc = check_signal_bound(s)) != REB_OK) goto fail;
     if (cfg->speed.kind == REB_SPEED_SINE) {
         s->sine = 1;
         s->sf0 = cfg->speed.shaft_hz;
@@ -625,9 +689,15 @@ int reb_synth_set_background(reb_synth *s, const double *bg, size_t n)
     assert(s);
     if (s->pos != 0) return reb__error(REB_EINVAL, "generator: set the background before the first block");
     if (!bg || n == 0) return reb__error(REB_EINVAL, "generator: the background is empty");
-    for (size_t i = 0; i < n; i++)
+    double bg_peak = 0.0;
+    for (size_t i = 0; i < n; i++) {
         if (!isfinite(bg[i]))
             return reb__error(REB_EINVAL, "generator: background sample %zu is not finite (%g)", i, bg[i]);
+        bg_peak = fmax(bg_peak, fabs(bg[i]));
+    }
+    if (!(s->bound + fabs(s->cfg.background_gain) * bg_peak <= REB__SIGNAL_MAX))
+        return reb__error(REB_EINVAL, "generator: background_gain %g x the background's peak %g would overflow the signal",
+                          s->cfg.background_gain, bg_peak);
     double *c = reb__malloc_array(n, sizeof *c);
     if (!c) return REB_ENOMEM;
     memcpy(c, bg, n * sizeof *c);
