@@ -16,7 +16,7 @@ if [ "$mode" = time ]; then secs=$1; shift; else text_runs=$1; bin_runs=$2; shif
 SRC=$(cd "$(dirname "$0")/.." && pwd)
 targets=${*:-"audio raw text speed mat npy spec meta"}
 summary="$B/fuzz-summary.txt"
-printf '%-6s %-7s %12s %9s %9s %7s %s\n' target kind executions seconds exec/s corpus findings > "$summary"
+printf '%-6s %-7s %12s %9s %9s %7s %8s %s\n' target kind executions seconds exec/s corpus findings slow > "$summary"
 status=0
 for t in $targets; do
   exe="$B/fuzz_$t"
@@ -46,8 +46,11 @@ for t in $targets; do
   secs_used=$((end - start))
   rate=$(awk -v r="$runs" -v s="$secs_used" 'BEGIN { printf "%.0f", (s > 0 ? r / s : r) }')
   corpus=$(ls "$B/corpus/$t" | wc -l)
-  found=$(find "$B/artifacts/$t" -type f -newer "$B/logs/$t/.start" | wc -l)
-  printf '%-6s %-7s %12s %9s %9s %7s %s\n' "$t" "$kind" "$runs" "$secs_used" "$rate" "$corpus" "$found" >> "$summary"
+  # crash-, leak-, timeout-, oom- units are findings; slow-unit- ones (over 10 s once, on a loaded
+  # machine too) are listed but do not fail the run
+  found=$(find "$B/artifacts/$t" -type f -newer "$B/logs/$t/.start" ! -name 'slow-unit-*' | wc -l)
+  slow=$(find "$B/artifacts/$t" -type f -newer "$B/logs/$t/.start" -name 'slow-unit-*' | wc -l)
+  printf '%-6s %-7s %12s %9s %9s %7s %8s %s\n' "$t" "$kind" "$runs" "$secs_used" "$rate" "$corpus" "$found" "$slow" >> "$summary"
   if [ "$found" -gt 0 ]; then
     status=1
     echo "fuzz $t: $found finding(s) in $B/artifacts/$t (log: $log)"
