@@ -616,8 +616,7 @@ static void options_for_fields(char *dst, size_t cap, const char *msg)
         {"cage_order", "--cage-order"}, {"order", "--order"}, {"fm_amp_hz", "--fm-amp"}, {"fm_rate_hz", "--fm-rate"},
         {"ramp_start_s", "--ramp-start"}, {"ramp_s", "--ramp-length"}, {"random_bw_hz", "--bandwidth"},
         {"amp_power", "--amp-power"}, {"amp_scatter", "--amp-scatter"}, {"snr_db", "--snr"},
-        {"background_gain", "--background-gain"}, {"shaft_hz", "--rpm"}, {"start_hz", "--start-rpm"},
-        {"end_hz", "--end-rpm"}, {"random_max_hz", "--max-rpm"}, {"random_min_hz", "--min-rpm"},
+        {"background_gain", "--background-gain"},
     };
     size_t k = 0;
     while (*msg && k + 1 < cap) {
@@ -702,6 +701,17 @@ static int run(gen_params *p, const char *outdir, int quiet, int plot)
         p->cfg.speed.table_t_s = tab_t;
         p->cfg.speed.table_hz = tab_hz;
         p->cfg.speed.table_n = tab_n;
+    }
+    /* the impact rate bound in this program's words: the options that set the highest speed, in rpm */
+    const double fmax_hz = reb_speed_config_max_hz(&p->cfg.speed);
+    if (isfinite(p->cfg.impacts.order) && p->cfg.impacts.order > 0 && isfinite(fmax_hz) &&
+        !(p->cfg.impacts.order * fmax_hz <= 0.5 * p->cfg.fs_hz) && p->cfg.fs_hz > 0) {
+        static const char *const set_by[] = {"--rpm", "--rpm + --fm-amp", "--start-rpm/--end-rpm", "--max-rpm",
+                                             "the speed file"};
+        cli_error(CMD, "--order %g x the highest shaft speed %g rpm (%s) = %g impacts/s is above --fs / 2 = %g Hz: every "
+                  "impact interval must span at least two samples", p->cfg.impacts.order, fmax_hz * 60.0,
+                  set_by[(int)p->cfg.speed.kind % 5], p->cfg.impacts.order * fmax_hz, 0.5 * p->cfg.fs_hz);
+        goto done;
     }
     int rc = reb_gen_config_validate(&p->cfg);
     if (rc != REB_OK) {

@@ -207,7 +207,7 @@ expect_fail pulse_cut_without_file "need --pulse FILE" --pulse-start 0.1
 expect_fail pulse_negative_length "region length -1" --pulse "$T/ref/signal.wav" --pulse-length -1
 expect_fail pulse_region_past_end "after the end" --pulse "$T/ref/signal.wav" --pulse-start 5
 expect_fail fs_outside_builtin "fs 1e+12 Hz is outside 1600" --fs 1e12
-expect_fail absurd_order "impact rate --order x highest shaft speed = 1e+09 x .* above --fs / 2" --order 1e9 --duration 0.01
+expect_fail absurd_order "--order 1e+09 x the highest shaft speed .* above --fs / 2" --order 1e9 --duration 0.01
 # a length the format cannot hold is refused before anything is generated (MAT: 2^31 - 1 bytes per
 # variable, WAV: 4 GiB), not after hours of work
 expect_fail mat_too_long "mat holds at most" --format mat --duration 20000

@@ -29,10 +29,10 @@ refused() {
 }
 
 # --- huge but finite parameters: refused up front, naming the option (they ran for minutes)
-refused end_rpm 5 "--end-rpm" generate --speed ramp --end-rpm 1e12 --duration 0.1
+refused end_rpm 5 "x the highest shaft speed 1e+12 rpm (--start-rpm/--end-rpm) = .* is above --fs / 2" generate --speed ramp --end-rpm 1e12 --duration 0.1
 refused bandwidth 5 "--bandwidth 1e+12 Hz is above --fs / 2" generate --speed random --bandwidth 1e12
-refused rpm 5 "impact rate --order x highest shaft speed .*(--rpm + --fm-amp)" generate --rpm 1e12
-refused max_rpm 5 "(--max-rpm)" generate --speed random --max-rpm 1e9
+refused rpm 5 "^rebsim generate: error: --order 4.88 x the highest shaft speed 1e+12 rpm (--rpm + --fm-amp)" generate --rpm 1e12
+refused max_rpm 5 "1e+09 rpm (--max-rpm)" generate --speed random --max-rpm 1e9
 refused fm_rate 5 "--fm-rate 20000 Hz is above --fs / 2" generate --fm-rate 2e4
 refused order 5 "above --fs / 2" generate --order 1e6
 # a block of 2^61 samples overflowed its allocation (heap corruption, abort)

@@ -354,6 +354,29 @@ static void test_sample_fills_speed(void **state)
     reb_speed_destroy(NULL);
 }
 
+/* The speed bounds of a config, per family (the generator's impact-rate bound uses the maximum). */
+static void test_config_bounds(void **state)
+{
+    (void)state;
+    reb_speed_config c = reb_speed_config_default();
+    c.kind = REB_SPEED_SINE;
+    c.shaft_hz = 20.5;
+    c.fm_amp_hz = -3.25; /* the sign of the amplitude does not matter to the bounds */
+    assert_near(reb_speed_config_max_hz(&c), 23.75, 0);
+    assert_near(reb_speed_config_min_hz(&c), 17.25, 0);
+    c.kind = REB_SPEED_RAMP;
+    c.start_hz = 31.5;
+    c.end_hz = 7.25;
+    assert_near(reb_speed_config_max_hz(&c), 31.5, 0);
+    assert_near(reb_speed_config_min_hz(&c), 7.25, 0);
+    c.kind = REB_SPEED_RANDOM;
+    assert_near(reb_speed_config_max_hz(&c), c.random_max_hz, 0);
+    const double t[3] = {0, 1, 2}, v[3] = {12.5, 3.75, 44.125};
+    c = test_table_config(t, v, 3, REB_INTERP_LINEAR);
+    assert_near(reb_speed_config_max_hz(&c), 44.125, 0);
+    assert_near(reb_speed_config_min_hz(&c), 3.75, 0);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -367,6 +390,7 @@ int main(void)
         cmocka_unit_test(test_table_bad_rows),
         cmocka_unit_test(test_invalid_parameters),
         cmocka_unit_test(test_sample_fills_speed),
+        cmocka_unit_test(test_config_bounds),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -86,6 +86,13 @@ int reb_speed_create(reb_speed **out, const reb_speed_config *cfg, double durati
 /* Accepts NULL. */
 void reb_speed_destroy(reb_speed *s);
 
+/* Bounds of the speed a profile config can take (the config need not be created; a table's rows
+ * are read through its pointers, 0 rows give 0): constant shaft_hz; sine shaft_hz +/- |fm_amp_hz|
+ * (the lower one at least 0); ramp max/min(start_hz, end_hz); random random_max_hz/random_min_hz;
+ * table the largest/smallest row. In Hz. */
+double reb_speed_config_max_hz(const reb_speed_config *cfg);
+double reb_speed_config_min_hz(const reb_speed_config *cfg);
+
 /* Shaft speed in Hz at t_s. Defined on [0, duration]; the synthetic families are evaluated by
  * their formula anywhere, a table is clamped to its rows' span (held values) outside it. */
 double reb_speed_hz(const reb_speed *s, double t_s);

@@ -233,6 +233,40 @@ double reb_speed_angle_rev(const reb_speed *s, double t_s)
     return NAN;
 }
 
+double reb_speed_config_max_hz(const reb_speed_config *c)
+{
+    assert(c);
+    switch (c->kind) {
+    case REB_SPEED_CONSTANT: return c->shaft_hz;
+    case REB_SPEED_SINE: return c->shaft_hz + fabs(c->fm_amp_hz);
+    case REB_SPEED_RAMP: return fmax(c->start_hz, c->end_hz);
+    case REB_SPEED_RANDOM: return c->random_max_hz;
+    case REB_SPEED_TABLE: {
+        double m = 0.0;
+        for (size_t i = 0; c->table_hz && i < c->table_n; i++) m = fmax(m, c->table_hz[i]);
+        return m;
+    }
+    }
+    return 0.0;
+}
+
+double reb_speed_config_min_hz(const reb_speed_config *c)
+{
+    assert(c);
+    switch (c->kind) {
+    case REB_SPEED_CONSTANT: return c->shaft_hz;
+    case REB_SPEED_SINE: return fmax(0.0, c->shaft_hz - fabs(c->fm_amp_hz));
+    case REB_SPEED_RAMP: return fmin(c->start_hz, c->end_hz);
+    case REB_SPEED_RANDOM: return c->random_min_hz;
+    case REB_SPEED_TABLE: {
+        double m = INFINITY;
+        for (size_t i = 0; c->table_hz && i < c->table_n; i++) m = fmin(m, c->table_hz[i]);
+        return isfinite(m) ? m : 0.0;
+    }
+    }
+    return 0.0;
+}
+
 double reb_speed_mean_hz(const reb_speed *s)
 {
     assert(s);

@@ -112,42 +112,17 @@ static int check_unit(const char *name, double v)
     return REB_OK;
 }
 
-/* The highest shaft speed a (checked) profile config can reach, and the fields that set it. */
-static double highest_speed_hz(const reb_speed_config *sp, const char **fields)
+/* The fields of a profile config that set its highest speed (for messages). */
+static const char *highest_speed_fields(const reb_speed_config *sp)
 {
     switch (sp->kind) {
-    case REB_SPEED_CONSTANT: *fields = "shaft_hz"; return sp->shaft_hz;
-    case REB_SPEED_SINE: *fields = "shaft_hz + fm_amp_hz"; return sp->shaft_hz + fabs(sp->fm_amp_hz);
-    case REB_SPEED_RAMP:
-        *fields = sp->end_hz > sp->start_hz ? "end_hz" : "start_hz";
-        return fmax(sp->start_hz, sp->end_hz);
-    case REB_SPEED_RANDOM: *fields = "random_max_hz"; return sp->random_max_hz;
-    case REB_SPEED_TABLE: {
-        *fields = "the speed table";
-        double m = 0.0;
-        for (size_t i = 0; sp->table_hz && i < sp->table_n; i++) m = fmax(m, sp->table_hz[i]);
-        return m;
+    case REB_SPEED_CONSTANT: return "shaft_hz";
+    case REB_SPEED_SINE: return "shaft_hz + fm_amp_hz";
+    case REB_SPEED_RAMP: return sp->end_hz > sp->start_hz ? "end_hz" : "start_hz";
+    case REB_SPEED_RANDOM: return "random_max_hz";
+    case REB_SPEED_TABLE: return "the speed table";
     }
-    }
-    *fields = "speed";
-    return 0.0;
-}
-
-/* The lowest shaft speed a (checked) profile config can reach. */
-static double lowest_speed_hz(const reb_speed_config *sp)
-{
-    switch (sp->kind) {
-    case REB_SPEED_CONSTANT: return sp->shaft_hz;
-    case REB_SPEED_SINE: return fmax(0.0, sp->shaft_hz - fabs(sp->fm_amp_hz));
-    case REB_SPEED_RAMP: return fmin(sp->start_hz, sp->end_hz);
-    case REB_SPEED_RANDOM: return sp->random_min_hz;
-    case REB_SPEED_TABLE: {
-        double m = INFINITY;
-        for (size_t i = 0; sp->table_hz && i < sp->table_n; i++) m = fmin(m, sp->table_hz[i]);
-        return isfinite(m) ? m : 0.0;
-    }
-    }
-    return 0.0;
+    return "speed";
 }
 
 /* Bounded work for huge finite parameters: every impact interval at least two samples (the impact
@@ -158,8 +133,8 @@ static int check_rates(const reb_gen_config *cfg)
 {
     const double nyq = 0.5 * cfg->fs_hz;
     const reb_speed_config *sp = &cfg->speed;
-    const char *fields;
-    const double fmax = highest_speed_hz(sp, &fields), rate = cfg->impacts.order * fmax;
+    const char *fields = highest_speed_fields(sp);
+    const double fmax = reb_speed_config_max_hz(sp), rate = cfg->impacts.order * fmax;
     if (!(rate <= nyq))
         return reb__error(REB_EINVAL,
                           "generator: the impact rate order x highest shaft speed = %g x %g Hz (%s) = %g /s is above "
@@ -561,8 +536,7 @@ static int check_signal_bound(reb_synth *s)
 {
     double peak = 0.0, amax = 1.0;
     for (size_t i = 0; i < s->np; i++) peak = fmax(peak, fabs(s->pulse[i]));
-    const char *fields;
-    const double fhi = highest_speed_hz(&s->cfg.speed, &fields), flo = lowest_speed_hz(&s->cfg.speed);
+    const double fhi = reb_speed_config_max_hz(&s->cfg.speed), flo = reb_speed_config_min_hz(&s->cfg.speed);
     if (s->cfg.amp == REB_AMP_FRF) {
         double hmax = 0.0;
         for (size_t k = 0; k < s->nb; k++) hmax = fmax(hmax, s->frf[k]);
