@@ -1673,6 +1673,32 @@ static void test_read_mat_hostile(void **state)
     mb_bytes(&m, some, 80);
     put_mat(at(f, "few.mat"), &m);
     expect_error(reb_signal_read(&s, f->path, &o), REB_EFORMAT, "dimensions need");
+
+    /* a well-formed function handle (holding one double) next to the signal: libmatio 1.5 read its
+     * content as cells that Mat_VarFree never frees (a leak on every read, found by the mat fuzz
+     * target; the ASan build saw it), and the file was read "OK" */
+    const double four[4] = {1, 2, 3, 4}, one = 1.5;
+    mb_header(&m);
+    mb_u32(&m, 14), mb_u32(&m, 48 + 64);
+    mb_array_head(&m, 16, 1, 1, "fh");
+    mb_u32(&m, 14), mb_u32(&m, 56);
+    mb_array_head(&m, 6, 1, 1, "");
+    mb_u32(&m, 9), mb_u32(&m, 8);
+    mb_bytes(&m, &one, 8);
+    mb_u32(&m, 14), mb_u32(&m, 48 + 8 + 32);
+    mb_array_head(&m, 6, 4, 1, "signal");
+    mb_u32(&m, 9), mb_u32(&m, 32);
+    mb_bytes(&m, four, 32);
+    put_mat(at(f, "handle.mat"), &m);
+    expect_error(reb_signal_read(&s, f->path, &o), REB_EFORMAT, "function handle");
+    /* the same file without the handle reads, every sample */
+    memmove(m.b + 128, m.b + 128 + 8 + 48 + 64, m.n - (128 + 8 + 48 + 64));
+    m.n -= 8 + 48 + 64;
+    put_mat(at(f, "nohandle.mat"), &m);
+    assert_int_equal(reb_signal_read(&s, f->path, &o), REB_OK);
+    assert_int_equal(s.n, 4);
+    for (size_t i = 0; i < 4; i++) assert_true(s.x[i] == four[i]);
+    reb_signal_free(&s);
 }
 
 int main(void)

@@ -16,6 +16,8 @@
  *    its storage type; a cell array holds numel arrays, a struct numel x nfields, nested at most
  *    REB__MAT_DEPTH deep, each counted against the bytes that must hold it before anything is
  *    trusted; character data and sparse parts fit their element;
+ *  - function handles and opaque objects (classes 16, 17) are refused: libmatio 1.5 reads their
+ *    content as cells that Mat_VarFree never frees;
  *  - level 4: every record's header is valid (machine IEEE little or big endian, precision,
  *    type, name length) and its data fit the file; v4 sparse records (whose dimensions libmatio
  *    takes from the data) are refused;
@@ -353,10 +355,14 @@ static int reb__mv_matrix(reb__mv *v, uint64_t n, int depth, int tail_slack)
         rc = reb__mv_part(v, &budget, numel, "real part");
         if (!rc && complex) rc = reb__mv_part(v, &budget, numel, "imaginary part");
         break;
-    case 16: case 17: /* function handle, opaque object: content not interpreted, size checked */
-        rc = reb__mv_skip(v, budget);
-        budget = 0;
-        break;
+    case 16: case 17:
+        /* function handle, opaque object: libmatio 1.5 reads their content as cells and Mat_VarFree
+         * does not free it (a leak on every such variable, found by the mat fuzz target), and what
+         * is in them is not documented to be checked here: the file is refused */
+        return reb__mv_fail(v, cls == 16 ? "a function handle (not read: only numeric, char, cell and struct "
+                                           "arrays are)"
+                                         : "an opaque object (not read: only numeric, char, cell and struct "
+                                           "arrays are)");
     default: {
         char m[64];
         snprintf(m, sizeof m, "unknown array class %u", cls);
