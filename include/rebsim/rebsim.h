@@ -9,6 +9,7 @@
 #ifndef REBSIM_REBSIM_H
 #define REBSIM_REBSIM_H
 
+#include "rebsim/core.h"
 #include "rebsim/error.h"
 #include "rebsim/speed.h"
 #include "rebsim/impacts.h"
@@ -21,17 +22,11 @@
 #include "rebsim/envelope.h"
 #include "rebsim/marker.h"
 #include "rebsim/order.h"
+#include "rebsim/analysis.h"
+#include "rebsim/stft.h"
+#include "rebsim/tacholess.h"
+#include "rebsim/maps.h"
 #include "rebsim/plot.h"
 #include "rebsim/dataset.h"
 
-#ifdef __cplusplus
-extern "C" {
-#endif
-
-/* Library version, "MAJOR.MINOR.PATCH". */
-const char *reb_version(void);
-
-#ifdef __cplusplus
-}
-#endif
 #endif

@@ -6,7 +6,9 @@
 #include <stddef.h>
 #include <fftw3.h>
 
+#include "analysis/rfft_internal.h"
 #include "rebsim/envelope.h"
+#include "rebsim/order.h"
 
 #define REB__PI 3.14159265358979323846
 
@@ -25,12 +27,113 @@ double reb__median(const double *x, size_t n, double *tmp);
 void reb__onesided_amp(fftw_complex *X, size_t n, double sum_w, double *amp, double *re,
                        double *im);
 
+/* ---- zero-phase filtering in passes (envelope.c) ---- */
+
+/* Sections of a Butterworth filter of order <= 16: the states of one pass. */
+#define REB__FSEC 9
+typedef struct {
+    double z[REB__FSEC][2];
+} reb__fstate;
+
+/* Record block of the checkpoints, and the record length from which a pass runs on two threads. */
+#define REB__FBLK ((size_t)65536)
+#define REB__FPIPE_MIN ((size_t)1 << 17)
+
+/* Checkpoints of one filtfilt over a record of n samples: blocks of blk samples (the last one
+ * shorter), fwd[b] = the states entering block b in the forward pass, bwd[b] those entering it
+ * from its end in the backward pass; both [ceil(n / blk)], owned by the caller. */
+typedef struct {
+    size_t blk;
+    reb__fstate *fwd, *bwd;
+} reb__ckpt;
+
+/* reb_filter_filtfilt of x[n] into y[n] (x == y allowed), the sections split over two threads when
+ * threads >= 2 (the same bits as one thread), storing the checkpoints when ck is not NULL. */
+int reb__filtfilt_run(reb_filter *f, const double *x, double *y, size_t n, unsigned threads,
+                      const reb__ckpt *ck);
+
+/* The filtfilt output of block b alone, from its input u[len] (in place) and the checkpoints of a
+ * reb__filtfilt_run over the same input: bit for bit what that run wrote there. Thread-safe (f is
+ * only read). */
+void reb__filtfilt_block(const reb_filter *f, const reb__ckpt *ck, size_t b, double *u, size_t len);
+
 /* Use an even (mirror) end extension, x[-i] = x[i], in reb_filter_filtfilt instead of the odd one:
  * for the envelope low-pass, whose input is a non-negative level (envelope.h). */
 void reb__filter_set_even(reb_filter *f);
 
-/* The envelope's internal record buffer [n]: a caller may write its input there and pass it as x
- * to reb_envelope_execute / reb_envelope_spectrum (saves a copy of the record; order.c). */
-double *reb__envelope_input(reb_envelope *e);
+/* w_i of the DFT-even window of reb_window_fill (1 for REB_WINDOW_NONE). */
+double reb__window_value(reb_window kind, size_t i, size_t n);
+
+/* Multiply buf[n] by the window (parallel over blocks of REB__FBLK) and return its coherent sum,
+ * added block by block in order (the same value at any thread count); part[ceil(n / REB__FBLK)]
+ * is scratch. n for REB_WINDOW_NONE (buf untouched). */
+double reb__window_apply(reb_window kind, double *buf, size_t n, double *part, unsigned threads);
+
+/* ---- the envelope chain on a record produced block by block (envelope.c) ---- */
+
+/* A record of n samples made on demand: fill(ctx, j0, len, out, worker) writes samples j0 .. j0 +
+ * len - 1 into out (REB_OK or a negative code with the message set). Called from several workers
+ * at once (distinct worker numbers); the values may depend only on the sample index. */
+typedef struct {
+    int (*fill)(void *ctx, size_t j0, size_t len, double *out, unsigned worker);
+    void *ctx;
+} reb__source;
+
+/* Called with the record as filled (before the band selection) and with the envelope (low-passed,
+ * mean removed, before the window and its spectrum), n samples in the work buffer; either may be
+ * NULL. A negative return aborts the run with that code. */
+typedef struct {
+    int (*on_input)(void *ctx, const double *x, size_t n);
+    int (*on_envelope)(void *ctx, const double *env, size_t n);
+    void *ctx;
+} reb__env_hooks;
+
+typedef struct reb__envchain reb__envchain;
+
+/* The chain of envelope.h for records of cfg->n samples, for up to `threads` workers. Returns the
+ * codes of reb_envelope_create. */
+int reb__envchain_create(reb__envchain **out, const reb_envelope_config *cfg, unsigned threads);
+void reb__envchain_destroy(reb__envchain *e);
+size_t reb__envchain_n(const reb__envchain *e);
+/* The chain's transform of n (for other spectra of the same length in the same buffer). */
+reb__rfft *reb__envchain_rfft(reb__envchain *e);
+/* Steps 1-4 of envelope.h on the record of src, in buf[reb__rfft_buflen(n)] (caller's work
+ * buffer, overwritten); amp[n/2 + 1] (may be NULL: no spectrum) its envelope spectrum. The record
+ * is filled twice (the second time block by block, to form |x + j h| without a copy of x). The
+ * same bits at any thread count. Returns REB_OK, REB_EINVAL (a NaN/infinite input sample, an
+ * envelope overflow), or the codes of src->fill and of the hooks. */
+int reb__envchain_run(reb__envchain *e, const reb__source *src, double *buf, double *amp, unsigned threads,
+                      const reb__env_hooks *hooks);
+
+/* ---- order tracking (order.c) ---- */
+
+/* 1 when v >= 1 has no prime factor above 7; the largest such value <= v (v >= 1). */
+int reb__smooth7(size_t v);
+size_t reb__smooth7_below(size_t v);
+
+/* A time signal as doubles or as float32 samples (one of the two pointers set), n samples. */
+typedef struct {
+    const double *x;
+    const float *xf;
+} reb__samples;
+
+/* reb_welch_execute of a double or float32 signal (a float32 segment is converted first). */
+int reb__welch_samples(reb_welch *w, const reb__samples *src, size_t n, double *out, size_t *n_segments);
+
+/* The resampler for up to `threads` workers (a spline window of scratch each); as the public
+ * reb_resampler_create otherwise. */
+int reb__resampler_create(reb_resampler **out, const reb_resample_config *cfg, size_t n, const double *t_s,
+                          size_t m, unsigned threads);
+/* With an anti-alias filter: filter the whole signal into the resampler's copy (must precede fill). */
+int reb__resampler_prepare(reb_resampler *r, const reb__samples *src, unsigned threads);
+/* Angle samples j0 .. j0 + len - 1 of the signal src into out (as reb_resampler_execute gives
+ * them, bit for bit). Thread-safe for distinct workers. Returns REB_OK. */
+int reb__resampler_fill(const reb_resampler *r, const reb__samples *src, size_t j0, size_t len, double *out,
+                        unsigned worker);
+/* A reb__source over a resampler: ctx points to {const reb_resampler *; reb__samples}. */
+int reb__resampler_source_fill(void *ctx, size_t j0, size_t len, double *out, unsigned worker);
+/* The envelope configuration of an order analysis of len angle samples: the cut-offs in shaft
+ * orders, the rate in samples per revolution (*spr). REB_EINVAL for a shaft speed not > 0. */
+int reb__order_envelope_config(const reb_order_config *cfg, size_t len, reb_envelope_config *ec, double *spr);
 
 #endif
