@@ -40,6 +40,10 @@ refused block 5 "--block 2305843009213693952: must be 1 .. 4194304 samples" gene
 refused block0 5 "--block.* 1" generate --block 0
 # --- odd messages: a clear range error naming the option and the reason
 refused fs_builtin 5 "--fs: built-in pulse: fs 1000 Hz is outside 1600" generate --fs 1000
+# analyze's ranges (the audit found --bands -1,5000 and --tol 1e308 accepted)
+"$REB" generate --duration 0.2 -o "$tmp/ga" --quiet || bad "analyze ranges: generate failed"
+refused bands_neg 10 "--bands: band 1 (-1..5000 Hz) must satisfy 0 <= low < high <= 12500 Hz" analyze "$tmp/ga" --bands -1,5000
+refused tol_huge 10 "--tol: 1e+308 must lie in \[0, 0.5)" analyze "$tmp/ga" --tol 1e308
 
 # --- interrupted runs and two writers (issue 14 items 5 and 7)
 # wait_tmp DIR: until a rebsim temporary appears in DIR (at most 10 s)
