@@ -394,9 +394,14 @@ int cmd_evaluate(int argc, char **argv)
     rc.resume = resume;
     rc.progress = cli_progress_cb;
     rc.progress_user = &pg;
+    rc.cancel = cli_cancel; /* SIGINT/SIGTERM: stop after the chunk being written */
     size_t before = 0;
     int lrc = reb_eval_run(s, &rc, &before);
-    if (lrc != REB_OK) {
+    if (lrc == REB_ECANCELED) {
+        cli_error(CMD, "interrupted by %s: %s", cli_signal_name(cli_interrupted()), reb_last_error());
+        code = REB_EXIT_FAIL;
+        goto done;
+    } else if (lrc != REB_OK) {
         code = cli_lib_error(CMD, "run", lrc);
         goto done;
     }

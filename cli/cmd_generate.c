@@ -3,7 +3,6 @@
  * Streams the signal in blocks, so any duration runs in bounded memory, into an output set that
  * is renamed into place only when every file is complete (a failure leaves no partial file).
  * SPDX-License-Identifier: GPL-3.0-or-later */
-#include <ctype.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -41,11 +40,11 @@ static void help(void)
            "                          Its input files (pulse, speed, background) must be unchanged:\n"
            "                          their SHA-256 is recorded in meta.json and compared (paths\n"
            "                          as recorded: relative ones from the current folder)\n"
-           "  --block N               streaming block in samples [65536]\n"
+           "  --block N               streaming block in samples, 1 .. 4194304 [65536]\n"
            "  --quiet                 print nothing on success\n"
            "  --plot                  also draw the results as PNG and SVG into DIR (see below)\n");
     printf("signal:\n"
-           "  --fs HZ                 output sampling rate in Hz [%g]\n"
+           "  --fs HZ                 output sampling rate in Hz [%g] (built-in pulse: 1600 .. 1e6 Hz)\n"
            "  --duration S            length in s [%g]\n"
            "base pulse:\n"
            "  --pulse FILE            measured impulse response: any libsndfile format, .f32/.f64 raw\n"
@@ -62,7 +61,7 @@ static void help(void)
            "  --speed KIND            constant, sine, ramp, random or file [sine]\n"
            "  --rpm R | --shaft-hz F  nominal (constant, sine) or mean (random) speed [%g rpm]\n"
            "  --fm-amp HZ             sine: FM amplitude in Hz, the paper's FM_factor [%g]\n"
-           "  --fm-rate HZ            sine: modulation rate in Hz [%g]\n"
+           "  --fm-rate HZ            sine: modulation rate in Hz, <= --fs / 2 [%g]\n"
            "  --fm-phase DEG          sine: modulation phase at t = 0 in degrees [0]\n"
            "  --start-rpm R           ramp: speed before the ramp in rpm [%g]\n"
            "  --end-rpm R             ramp: speed after the ramp in rpm [%g]\n"
@@ -70,7 +69,7 @@ static void help(void)
            "  --ramp-length S         ramp: ramp length in s, 0 = to the end [%g]\n"
            "  --min-rpm R             random: lowest speed in rpm [%g]\n"
            "  --max-rpm R             random: highest speed in rpm [%g]\n"
-           "  --bandwidth HZ          random: highest frequency of the fluctuation in Hz [%g]\n"
+           "  --bandwidth HZ          random: highest frequency of the fluctuation in Hz, <= --fs / 2 [%g]\n"
            "  --speed-seed N          random: seed [%llu]\n"
            "  --speed-file FILE       file: rows of (time s, speed); implies --speed file\n"
            "  --speed-unit U          file: rpm or hz; default from a header naming rpm or hz\n"
@@ -81,7 +80,8 @@ static void help(void)
            sp->ramp_start_s, sp->ramp_s, sp->random_min_hz * 60.0, sp->random_max_hz * 60.0,
            sp->random_bw_hz, (unsigned long long)sp->random_seed);
     printf("fault:\n"
-           "  --order X               characteristic order, impacts per shaft revolution [%g]\n"
+           "  --order X               characteristic order, impacts per shaft revolution [%g];\n"
+           "                          X x the highest shaft speed must be <= --fs / 2 (two samples an impact)\n"
            "  --bearing NAME          catalogue bearing (see 'rebsim bearing --list'), with --fault\n"
            "  --elements N --element-diameter D --pitch-diameter P [--contact-angle DEG]\n"
            "                          bearing geometry (any length unit; angle in degrees [0]), with --fault\n"
@@ -93,17 +93,17 @@ static void help(void)
     printf("model:\n"
            "  --mode M                paper (pulse trimmed to its period) or overlap (full decay) [paper]\n"
            "  --amplitude A           frf (FRF at the shaft speed, 1 at the mean speed), none, power [frf]\n"
-           "  --amp-power K           power: amplitude (f / f_mean)^K [%g]\n"
+           "  --amp-power K           power: amplitude (f / f_mean)^K, -20 <= K <= 20 [%g]\n"
            "  --load-zone D           inner race: load-zone modulation depth by shaft angle, 0..1 [%g]\n"
            "  --cage-mod D            rolling element: modulation depth at cage rate, 0..1 [%g]\n"
            "  --cage-order X          cage order for --cage-mod [FTF of the bearing, else %g]\n"
-           "  --amp-scatter S         relative std of random amplitude scatter [%g]\n"
-           "  --snr DB                add Gaussian noise at this SNR in dB [none]\n"
+           "  --amp-scatter S         relative std of random amplitude scatter, 0 .. 100 [%g]\n"
+           "  --snr DB                add Gaussian noise at this SNR in dB, -200 .. 400 [none]\n"
            "  --noise-seed N          seed of noise and amplitude scatter [%llu]\n"
            "  --background FILE       add a recorded background signal (any readable format,\n"
            "                          resampled to --fs, repeated when shorter)\n"
            "  --background-fs HZ      rate of a headerless or one-column background file\n"
-           "  --background-gain G     gain of the background [%g]\n",
+           "  --background-gain G     gain of the background, |G| <= 1e9 [%g]\n",
            d.amp_power, d.load_zone_depth, d.cage_mod_depth, d.cage_order, d.amp_scatter,
            (unsigned long long)d.noise_seed, d.background_gain);
     printf("figures (--plot), each as .png and .svg (1200 px wide), footer naming the base pulse\n"
@@ -249,10 +249,7 @@ static int parse(int argc, char **argv, gen_params *p, const char **outdir, int 
         case O_FROM: break;
         case O_BLOCK:
             if (cli_parse_size(CMD, name, a, &p->block) != 0) return -1;
-            if (p->block == 0) {
-                cli_error(CMD, "--block must be at least 1 sample");
-                return -1;
-            }
+
             break;
         case O_QUIET: *quiet = 1; break;
         case O_PLOT: *plot = 1; break;
@@ -347,132 +344,13 @@ static int parse(int argc, char **argv, gen_params *p, const char **outdir, int 
     return id < 0 ? -1 : 0;
 }
 
-/* The characteristic order (and cage order) from a bearing, when one is named. */
-static int resolve_order(gen_params *p)
-{
-    if (!p->bearing && p->geom_n <= 0) {
-        if (p->fault) {
-            cli_error(CMD, "--fault needs --bearing or a geometry (--elements ...)");
-            return -1;
-        }
-        return 0;
-    }
-    if (p->bearing && p->geom_n > 0) {
-        cli_error(CMD, "give either --bearing or a geometry, not both");
-        return -1;
-    }
-    reb_bearing_geometry g;
-    if (p->bearing) {
-        const reb_bearing_entry *e;
-        if (reb_bearing_lookup(p->bearing, &e) != REB_OK) return cli_lib_error(CMD, "--bearing", REB_ENODATA), -1;
-        g = e->geometry;
-    } else {
-        if (p->geom_n != floor(p->geom_n)) {
-            cli_error(CMD, "--elements must be a whole number");
-            return -1;
-        }
-        g.n_elements = (size_t)p->geom_n;
-        g.element_diameter = p->geom_d;
-        g.pitch_diameter = p->geom_D;
-        g.contact_angle_rad = p->geom_angle_deg * REB_CLI_PI / 180.0;
-    }
-    reb_fault_kind kind = REB_FAULT_OUTER;
-    if (!p->fault) {
-        cli_error(CMD, "a bearing needs --fault outer|inner|ball|ball2|cage");
-        return -1;
-    }
-    int rc = reb_fault_kind_parse(p->fault, &kind);
-    if (rc == REB_OK) rc = reb_bearing_order(&g, kind, &p->cfg.impacts.order);
-    reb_bearing_orders all;
-    if (rc == REB_OK) rc = reb_bearing_orders_compute(&g, &all);
-    if (rc != REB_OK) return cli_lib_error(CMD, "bearing", rc), -1;
-    if (!p->cage_order_given) p->cfg.cage_order = all.ftf;
-    return 0;
-}
-
-/* Does name contain word (ASCII, case-insensitive)? */
-static int contains_ci(const char *name, const char *word)
-{
-    for (const char *p = name; *p; p++) {
-        size_t k = 0;
-        while (word[k] && p[k] && tolower((unsigned char)p[k]) == word[k]) k++;
-        if (!word[k]) return 1;
-    }
-    return 0;
-}
-
-/* Unit named by a header cell: 1 rpm, 0 Hz, -1 neither. */
-static int header_unit(const char *name)
-{
-    if (contains_ci(name, "rpm") || contains_ci(name, "rev/min")) return 1;
-    if (contains_ci(name, "hz") || contains_ci(name, "rev/s")) return 0;
-    return -1;
-}
-
-/* Read the speed file into rows of (t_s, shaft_hz): time in the first column, speed in the first
- * later column whose header names rpm or Hz (else the second column). Every row is checked here so
- * that a message names the file's own line and unit ("line 7: speed -10 rpm is negative"). */
+/* Read the speed file into rows of (t_s, shaft_hz) (reb_speed_file_read: every row checked, the
+ * message naming the file's own line and unit, "line 7: speed -10 rpm is negative"). */
 static int read_speed_file(gen_params *p, double **t, double **hz, size_t *n)
 {
-    reb_table tab;
-    int rc = reb_table_read(&tab, p->speed_path);
+    int rc = reb_speed_file_read(p->speed_path, p->speed_unit, t, hz, n);
     if (rc != REB_OK) return cli_lib_error(CMD, "speed file", rc), -1;
-    *t = *hz = NULL;
-    if (tab.n_cols < 2) {
-        cli_error(CMD, "speed file %s: needs two columns (time s, speed), found %zu", p->speed_path,
-                  tab.n_cols);
-        goto fail;
-    }
-    size_t col = 1;
-    int scale_rpm = -1;
-    if (tab.names)
-        for (size_t c = 1; c < tab.n_cols && scale_rpm < 0; c++)
-            if ((scale_rpm = header_unit(tab.names[c])) >= 0) col = c;
-    if (p->speed_unit) scale_rpm = strcmp(p->speed_unit, "rpm") == 0; /* the flag wins */
-    if (scale_rpm < 0) {
-        cli_error(CMD, "speed file %s: unit unknown: give --speed-unit rpm|hz or a header naming rpm or hz",
-                  p->speed_path);
-        goto fail;
-    }
-    const char *unit = scale_rpm ? "rpm" : "Hz";
-    for (size_t r = 0; r < tab.n_rows; r++) {
-        const double tr = tab.data[r * tab.n_cols], v = tab.data[r * tab.n_cols + col];
-        const char *why = NULL;
-        char buf[160];
-        if (!isfinite(tr)) why = "time is not finite";
-        else if (r > 0 && !(tr > tab.data[(r - 1) * tab.n_cols])) {
-            snprintf(buf, sizeof buf, "time %.9g s is not after the previous row's %.9g s (times must increase)", tr,
-                     tab.data[(r - 1) * tab.n_cols]);
-            why = buf;
-        } else if (isnan(v)) why = "speed is NaN";
-        else if (v < 0 || !isfinite(v)) {
-            snprintf(buf, sizeof buf, "speed %g %s is %s", v, unit, v < 0 ? "negative" : "infinite");
-            why = buf;
-        }
-        if (why) {
-            cli_error(CMD, "speed file %s line %zu: %s", p->speed_path, tab.line[r], why);
-            goto fail;
-        }
-    }
-    *t = malloc(tab.n_rows * sizeof **t);
-    *hz = malloc(tab.n_rows * sizeof **hz);
-    if (!*t || !*hz) {
-        cli_error(CMD, "out of memory");
-        goto fail;
-    }
-    for (size_t r = 0; r < tab.n_rows; r++) {
-        (*t)[r] = tab.data[r * tab.n_cols];
-        (*hz)[r] = tab.data[r * tab.n_cols + col] / (scale_rpm ? 60.0 : 1.0);
-    }
-    *n = tab.n_rows;
-    reb_table_free(&tab);
     return 0;
-fail:
-    free(*t);
-    free(*hz);
-    *t = *hz = NULL;
-    reb_table_free(&tab);
-    return -1;
 }
 
 /* A reading error, with the library's "--fs" hint renamed to this command's option for that file. */
@@ -643,6 +521,13 @@ static int gen_plot_draw(gen_plot *g, reb_outset *set, const gen_params *p, cons
     return rc ? -1 : 0;
 }
 
+/* The one line for a run stopped by SIGINT/SIGTERM: nothing was committed. */
+static void interrupted_error(void)
+{
+    cli_error(CMD, "interrupted by %s: nothing written (the temporaries are removed)",
+              cli_signal_name(cli_interrupted()));
+}
+
 /* Stream the synthesiser into the output set (and into gp when figures are wanted). Returns 0 or
  * -1 (message printed). */
 static int stream(reb_synth *s, reb_outset *set, const gen_params *p, size_t *n_impacts,
@@ -666,10 +551,10 @@ static int stream(reb_synth *s, reb_outset *set, const gen_params *p, size_t *n_
 
 
     blocks b = {0};
-    b.signal = malloc(p->block * sizeof *b.signal);
-    b.marker = malloc(p->block * sizeof *b.marker);
-    b.speed = malloc(p->block * sizeof *b.speed);
-    b.impacts = malloc(p->block * sizeof *b.impacts);
+    b.signal = calloc(p->block, sizeof *b.signal); /* calloc: the size product is overflow-checked */
+    b.marker = calloc(p->block, sizeof *b.marker);
+    b.speed = calloc(p->block, sizeof *b.speed);
+    b.impacts = calloc(p->block, sizeof *b.impacts);
     if (!b.signal || !b.marker || !b.speed || !b.impacts) {
         blocks_free(&b);
         cli_error(CMD, "out of memory for a block of %zu samples", p->block);
@@ -681,6 +566,10 @@ static int stream(reb_synth *s, reb_outset *set, const gen_params *p, size_t *n_
     *sum_period = 0;
     for (;;) {
         size_t n = 0, ni = 0;
+        if (cli_interrupted()) {
+            rc = REB_ECANCELED; /* SIGINT/SIGTERM: stop here, the output set removes the temporaries */
+            break;
+        }
         rc = reb_synth_next(s, b.signal, b.marker, b.speed, p->block, b.impacts, p->block, &n, &ni);
         if (rc != REB_OK) break;
         if (n == 0) break;
@@ -713,6 +602,7 @@ static int stream(reb_synth *s, reb_outset *set, const gen_params *p, size_t *n_
                   "far above --fs %g Hz", p->block, p->cfg.impacts.order, p->cfg.fs_hz);
         return -1;
     }
+    if (rc == REB_ECANCELED) return interrupted_error(), -1;
     if (rc != REB_OK) return cli_lib_error(CMD, "generation", rc), -1;
     return 0;
 }
@@ -748,6 +638,30 @@ static void options_for_fields(char *dst, size_t cap, const char *msg)
     dst[k] = '\0';
 }
 
+/* meta.json records the run as JSON, whose strings are UTF-8: a file name of other bytes (jansson
+ * refused it, and meta.json came out without "parameters") is refused before anything is done, with
+ * the bad bytes shown as \xNN. Returns 0 or -1 (message printed). */
+static int utf8_options(const gen_params *p)
+{
+    const struct {
+        const char *opt, *v;
+    } s[] = {{"--pulse", p->pulse_path},   {"--speed-file", p->speed_path}, {"--background", p->background_path},
+             {"--pulse-variable", p->pulse_variable}, {"--bearing", p->bearing}, {"--fault", p->fault},
+             {"--speed-unit", p->speed_unit}, {"--format", p->format}};
+    for (size_t i = 0; i < sizeof s / sizeof s[0]; i++) {
+        size_t at = 0;
+        if (!s[i].v || reb_utf8_valid(s[i].v, &at)) continue;
+        char shown[400];
+        size_t k = 0;
+        for (const unsigned char *c = (const unsigned char *)s[i].v; *c && k + 5 < sizeof shown; c++)
+            k += (size_t)snprintf(shown + k, sizeof shown - k, *c >= 0x20 && *c < 0x7F ? "%c" : "\\x%02x", *c);
+        cli_error(CMD, "%s '%s': not valid UTF-8 (byte %zu); meta.json records it as JSON text, which must be UTF-8: "
+                  "rename the file, or give it through a link with a UTF-8 name", s[i].opt, shown, at);
+        return -1;
+    }
+    return 0;
+}
+
 static int run(gen_params *p, const char *outdir, int quiet, int plot)
 {
     int status = REB_EXIT_FAIL;
@@ -761,7 +675,17 @@ static int run(gen_params *p, const char *outdir, int quiet, int plot)
     gen_plot gp;
     memset(&gp, 0, sizeof gp);
 
-    if (resolve_order(p) != 0) goto done;
+    if (utf8_options(p) != 0) goto done;
+    /* from the command line or a meta.json alike: 2^61 samples overflowed the block allocation */
+    if (p->block < 1 || p->block > GEN_BLOCK_MAX) {
+        cli_error(CMD, "--block %zu: must be 1 .. %zu samples", p->block, (size_t)GEN_BLOCK_MAX);
+        goto done;
+    }
+    char err[512];
+    if (gen_params_resolve_order(p, err, sizeof err) != 0) {
+        cli_error(CMD, "%s", err);
+        goto done;
+    }
     inputs = json_object();
     if (!inputs || record_input(inputs, p, "pulse_file", "pulse file", "--pulse", p->pulse_path) != 0 ||
         record_input(inputs, p, "speed_file", "speed file", "--speed-file",
@@ -777,6 +701,17 @@ static int run(gen_params *p, const char *outdir, int quiet, int plot)
         p->cfg.speed.table_t_s = tab_t;
         p->cfg.speed.table_hz = tab_hz;
         p->cfg.speed.table_n = tab_n;
+    }
+    /* the impact rate bound in this program's words: the options that set the highest speed, in rpm */
+    const double fmax_hz = reb_speed_config_max_hz(&p->cfg.speed);
+    if (isfinite(p->cfg.impacts.order) && p->cfg.impacts.order > 0 && isfinite(fmax_hz) &&
+        !(p->cfg.impacts.order * fmax_hz <= 0.5 * p->cfg.fs_hz) && p->cfg.fs_hz > 0) {
+        static const char *const set_by[] = {"--rpm", "--rpm + --fm-amp", "--start-rpm/--end-rpm", "--max-rpm",
+                                             "the speed file"};
+        cli_error(CMD, "--order %g x the highest shaft speed %g rpm (%s) = %g impacts/s is above --fs / 2 = %g Hz: every "
+                  "impact interval must span at least two samples", p->cfg.impacts.order, fmax_hz * 60.0,
+                  set_by[(int)p->cfg.speed.kind % 5], p->cfg.impacts.order * fmax_hz, 0.5 * p->cfg.fs_hz);
+        goto done;
     }
     int rc = reb_gen_config_validate(&p->cfg);
     if (rc != REB_OK) {
@@ -830,9 +765,14 @@ static int run(gen_params *p, const char *outdir, int quiet, int plot)
     meta = json_object();
     json_object_set_new(meta, "rebsim_version", json_string(reb_version()));
     json_object_set_new(meta, "model", json_string("hybrid model, Jablonski 2022, Energies 15(13) 4819"));
-    json_object_set_new(meta, "parameters", gen_params_to_json(p));
-    json_object_set_new(meta, "pulse", pulse_provenance(p, &pulse));
-    json_object_set_new(meta, "inputs", inputs); /* input files with their checksums */
+    /* each part must be there: jansson drops a value it cannot represent (set_new of NULL fails) */
+    if (json_object_set_new(meta, "parameters", gen_params_to_json(p)) != 0 ||
+        json_object_set_new(meta, "pulse", pulse_provenance(p, &pulse)) != 0 ||
+        json_object_set_new(meta, "inputs", inputs) != 0) { /* input files with their checksums */
+        inputs = NULL;
+        cli_error(CMD, "meta.json: a parameter cannot be recorded as JSON");
+        goto done;
+    }
     inputs = NULL;
     json_t *summary = json_object();
     json_object_set_new(summary, "samples", json_integer((json_int_t)reb_synth_length(s)));
@@ -865,6 +805,10 @@ static int run(gen_params *p, const char *outdir, int quiet, int plot)
     text[len + 1] = '\0';
     rc = reb_outset_add_text(set, "meta.json", text);
     if (rc == REB_OK && plot && gen_plot_draw(&gp, set, p, s) != 0) goto done;
+    if (rc == REB_OK && cli_interrupted()) {
+        interrupted_error();
+        goto done;
+    }
     if (rc == REB_OK) rc = reb_outset_commit(set);
     if (rc != REB_OK) {
         cli_lib_error(CMD, "output", rc);

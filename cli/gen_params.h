@@ -11,6 +11,8 @@
 
 #include "rebsim/rebsim.h"
 
+#define GEN_BLOCK_MAX ((size_t)1 << 22) /* samples per streaming block (about 300 MB of buffers) */
+
 typedef struct {
     reb_gen_config cfg;        /* library configuration (speed table pointers filled later) */
     /* base pulse */
@@ -33,7 +35,7 @@ typedef struct {
     double background_fs_hz;   /* for a headerless or one-column background file; 0 = from the file */
     /* output */
     char *format;              /* "wav", "f32", "csv", "mat" */
-    size_t block;              /* streaming block in samples */
+    size_t block;              /* streaming block in samples, 1 .. GEN_BLOCK_MAX */
     int plot;                  /* --plot: the figures are part of the output set (deterministic) */
     /* --from: the "inputs" record of that meta.json (path, bytes, sha256 per input file), minus the
      * inputs named again on the command line; NULL when not reproducing. Owned. */
@@ -56,5 +58,8 @@ void gen_params_set_str(char **field, const char *value);
 json_t *gen_params_to_json(const gen_params *p);
 /* Fill p from a meta.json object; 0 or -1 with a message in err (names the key). */
 int gen_params_from_json(gen_params *p, const json_t *meta, char *err, size_t err_len);
+/* The characteristic order (and the cage order, unless given) from the named bearing or geometry
+ * and fault, when one is named: 0, or -1 with a one-line message in err naming the option. */
+int gen_params_resolve_order(gen_params *p, char *err, size_t err_len);
 
 #endif

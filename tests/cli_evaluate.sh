@@ -78,6 +78,25 @@ rc=$?
 grep -q -- "--resume" "$tmp/e" || bad "no --resume hint: $(cat "$tmp/e")"
 "$cli" evaluate "$tmp/small.json" -o "$tmp/k" --resume --quiet --no-plot || bad "resume"
 for f in "$tmp"/t1/*; do cmp -s "$f" "$tmp/k/$(basename "$f")" || bad "resumed: $(basename "$f") differs"; done
+# SIGINT: it stops after the chunk being written (exit 130, one line), keeps the finished chunk
+# files and leaves no temporary; --resume completes it with the same bytes
+# (env restores the default SIGINT a shell's background job starts with ignored)
+sed 's/"repetitions": 4/"repetitions": 12/' "$tmp/small.json" >"$tmp/longer.json" # 12 chunk files
+"$cli" evaluate "$tmp/longer.json" -o "$tmp/l2" --threads 2 --quiet --no-plot || bad "longer spec"
+env --default-signal=INT "$cli" evaluate "$tmp/longer.json" -o "$tmp/i" --threads 1 --quiet --no-plot >/dev/null 2>"$tmp/e" &
+pid=$!
+k=0
+while [ $k -lt 400 ] && [ ! -e "$tmp/i/eval-000000.csv" ]; do sleep 0.05; k=$((k + 1)); done
+kill -INT $pid
+wait $pid
+rc=$?
+[ "$rc" -eq 130 ] || bad "SIGINT: exit $rc, want 130 ($(cat "$tmp/e"))"
+grep -q "interrupted by SIGINT" "$tmp/e" || bad "SIGINT: message: $(cat "$tmp/e")"
+[ "$(wc -l <"$tmp/e")" -eq 1 ] || bad "SIGINT: not one line: $(cat "$tmp/e")"
+ls -A "$tmp/i" | grep -q '\.tmp-' && bad "SIGINT left temporaries: $(ls -A "$tmp/i" | tr '\n' ' ')"
+[ -e "$tmp/i/summary.json" ] && bad "an interrupted run wrote summary.json"
+"$cli" evaluate "$tmp/longer.json" -o "$tmp/i" --resume --quiet --no-plot || bad "resume after SIGINT"
+for f in "$tmp"/l2/*; do cmp -s "$f" "$tmp/i/$(basename "$f")" || bad "after SIGINT + resume: $(basename "$f") differs"; done
 # another spec into the same folder is refused
 sed 's/"seed": 3/"seed": 4/' "$tmp/small.json" >"$tmp/other.json"
 "$cli" evaluate "$tmp/other.json" -o "$tmp/k" --resume --quiet --no-plot 2>"$tmp/e" && bad "another spec accepted"

@@ -11,10 +11,16 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <dirent.h>
+#include <signal.h>
+#include <sys/resource.h>
 #include <sys/stat.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
 #include <matio.h>
 #include <sndfile.h>
+#include <zlib.h>
 
 #include "rebsim/error.h"
 #include "rebsim/io.h"
@@ -1218,6 +1224,483 @@ static void test_text_time_column_printed(void **state)
     }
 }
 
+/* Speed files: unit from the header or the caller, every row checked with its own line. */
+static void test_speed_file(void **state)
+{
+    fixture *f = *state;
+    double *t, *hz;
+    size_t n;
+    put_text(at(f, "s.csv"), "# run-up\ntime_s,temperature,speed_rpm\n0,20,600\n0.5,21,1200\n1.25,22,1800\n");
+    assert_int_equal(reb_speed_file_read(f->path, NULL, &t, &hz, &n), REB_OK);
+    assert_int_equal(n, 3);
+    assert_true(t[2] == 1.25 && hz[0] == 10.0 && hz[2] == 30.0); /* column 2 by its header, rpm / 60 */
+    free(t);
+    free(hz);
+    assert_int_equal(reb_speed_file_read(f->path, "hz", &t, &hz, &n), REB_OK);
+    assert_true(hz[1] == 1200.0); /* the caller's unit wins */
+    free(t);
+    free(hz);
+    expect_error(reb_speed_file_read(f->path, "rad/s", &t, &hz, &n), REB_EINVAL, "rad/s");
+    put_text(at(f, "neg.csv"), "t,rpm\n0,10\n\n0.2,-10\n");
+    expect_error(reb_speed_file_read(f->path, NULL, &t, &hz, &n), REB_EFORMAT, "neg.csv line 4: speed -10 rpm is negative");
+    put_text(at(f, "back.csv"), "t,hz\n0,10\n0.2,11\n0.2,12\n");
+    expect_error(reb_speed_file_read(f->path, NULL, &t, &hz, &n), REB_EFORMAT, "line 4: time 0.2 s is not after");
+    put_text(at(f, "nounit.csv"), "t,v\n0,1\n1,2\n");
+    expect_error(reb_speed_file_read(f->path, NULL, &t, &hz, &n), REB_EINVAL, "unit unknown");
+    put_text(at(f, "one.csv"), "0\n1\n");
+    expect_error(reb_speed_file_read(f->path, "hz", &t, &hz, &n), REB_EFORMAT, "two columns");
+    assert_null(t);
+}
+
+/* ---------------------------------------------------------------- hostile input (issue 14) */
+
+/* A time column stepping by a subnormal 1e-310 s passed the uniform-time test: fs = 1/dt = inf,
+ * start 0 * inf = NaN, then (size_t)NaN in the cut. It must be refused as a time step too small to
+ * give a sampling rate, in a text table and in an .npy time row alike. */
+static void test_read_subnormal_time_step(void **state)
+{
+    fixture *f = *state;
+    reb_signal s;
+    put_text(at(f, "tiny.csv"), "t,x\n0,1\n1e-310,2\n2e-310,3\n3e-310,4\n");
+    expect_error(reb_signal_read(&s, f->path, NULL), REB_EFORMAT, "time step");
+    assert_null(strstr(reb_last_error(), "allocation"));
+    /* time row then a value row, 4 samples */
+    const double tv[8] = {0, 1e-310, 2e-310, 3e-310, 1, 2, 3, 4};
+    put_npy(at(f, "tiny.npy"), "{'descr': '<f8', 'fortran_order': False, 'shape': (2, 4), }", tv, sizeof tv);
+    expect_error(reb_signal_read(&s, f->path, NULL), REB_EFORMAT, "time step");
+    /* a step that is a normal number but lost in the magnitude of the times: 1e9 + k * 1e-8 */
+    put_text(at(f, "lost.csv"), "t,x\n1e9,1\n1.00000000000000001e9,2\n1.00000000000000002e9,3\n");
+    assert_int_not_equal(reb_signal_read(&s, f->path, NULL), REB_OK);
+    /* the smallest honest steps still read: 1 ns (1 GHz) */
+    put_text(at(f, "ns.csv"), "t,x\n0,1\n1e-9,2\n2e-9,3\n3e-9,4\n");
+    assert_int_equal(reb_signal_read(&s, f->path, NULL), REB_OK);
+    assert_near(s.fs_hz, 1e9, 1e-3);
+    reb_signal_free(&s);
+}
+
+/* A 1 KB .npy whose header claims (8589934592,) doubles was allocated (64 GiB) before the data
+ * were compared with the file: it is "truncated", found from the file size before any allocation. */
+static void test_read_npy_claimed_size(void **state)
+{
+    fixture *f = *state;
+    reb_signal s;
+    reb_read_options o = opts_fs(100);
+    unsigned char zeros[800] = {0};
+    put_npy(at(f, "big.npy"), "{'descr': '<f8', 'fortran_order': False, 'shape': (8589934592,), }", zeros,
+            sizeof zeros);
+    expect_error(reb_signal_read(&s, f->path, &o), REB_EFORMAT, "truncated");
+    assert_null(strstr(reb_last_error(), "memory"));
+    put_npy(at(f, "big2.npy"), "{'descr': '<i2', 'fortran_order': True, 'shape': (3, 4000000000), }", zeros,
+            sizeof zeros);
+    expect_error(reb_signal_read(&s, f->path, &o), REB_EFORMAT, "truncated");
+    /* a product of dimensions that overflows is malformed, not an allocation failure */
+    put_npy(at(f, "ovf.npy"), "{'descr': '<f8', 'fortran_order': False, 'shape': (4294967296, 4294967296), }",
+            zeros, sizeof zeros);
+    expect_error(reb_signal_read(&s, f->path, &o), REB_EFORMAT, NULL);
+    /* trailing bytes after the data are malformed too (a size mismatch either way) */
+    const double v[4] = {1, 2, 3, 4};
+    unsigned char more[40];
+    memcpy(more, v, 32);
+    memset(more + 32, 0, 8);
+    put_npy(at(f, "long.npy"), "{'descr': '<f8', 'fortran_order': False, 'shape': (4,), }", more, sizeof more);
+    expect_error(reb_signal_read(&s, f->path, &o), REB_EFORMAT, "bytes");
+}
+
+/* Found by fuzzing (raw, npy, mat targets): libsamplerate computes in float, so samples beyond
+ * FLT_MAX came back from resample_to_hz as inf/NaN; and DC removal summed values near DBL_MAX
+ * into an infinite mean. Resampling is exact for any finite range now, DC removal refuses what
+ * it cannot represent. */
+static void test_read_huge_values(void **state)
+{
+    fixture *f = *state;
+    enum { N = 400 };
+    unsigned char b[8 * N];
+    double ref[N];
+    for (size_t i = 0; i < N; i++) {
+        ref[i] = 3.7e300 * sin(0.05 * (double)i);
+        memcpy(b + 8 * i, &ref[i], 8); /* little-endian host, as the io module assumes */
+    }
+    put_bytes(at(f, "huge.f64"), b, sizeof b);
+    reb_signal s, t;
+    reb_read_options o = opts_fs(1000);
+    o.resample_to_hz = 2000;
+    assert_int_equal(reb_signal_read(&s, f->path, &o), REB_OK);
+    assert_int_equal(s.n, 2 * N);
+    /* the same signal scaled into the float range resamples to the same shape, scaled back */
+    double small[N];
+    for (size_t i = 0; i < N; i++) small[i] = ref[i] / 3.7e300;
+    double *y;
+    size_t ny;
+    assert_int_equal(reb_resample(small, N, 1000, 2000, &y, &ny), REB_OK);
+    assert_int_equal(ny, s.n);
+    for (size_t i = 0; i < s.n; i++) {
+        if (!isfinite(s.x[i])) fail_msg("resampled sample %zu is %g", i, s.x[i]);
+        assert_near(s.x[i] / 3.7e300, y[i], 1e-6);
+    }
+    free(y);
+    reb_signal_free(&s);
+    /* DC removal: a mean of values near +-DBL_MAX without overflow, and a refusal where the
+     * difference itself does not fit */
+    const double big[4] = {1.5e308, 1.4e308, 1.6e308, 1.5e308};
+    put_bytes(at(f, "dc.f64"), big, sizeof big);
+    o = opts_fs(1000);
+    o.remove_dc = 1;
+    assert_int_equal(reb_signal_read(&t, f->path, &o), REB_OK);
+    assert_near(t.x[1] / 1e307, -1.0, 1e-9);
+    reb_signal_free(&t);
+    const double wide[3] = {1.7e308, -1.7e308, 1.7e308};
+    put_bytes(at(f, "wide.f64"), wide, sizeof wide);
+    expect_error(reb_signal_read(&t, f->path, &o), REB_EFORMAT, "overflow");
+}
+
+/* Found by the text fuzz target: a line '" "' was a table row of zero columns, and a whole-line
+ * trim took the outer quotes of '"t","x"' so that its header read t" and "x (the time column
+ * not recognised). Quotes belong to the cells. */
+static void test_text_quoted_cells(void **state)
+{
+    fixture *f = *state;
+    reb_table t;
+    put_text(at(f, "q.csv"), "\"t\",\"x\"\n0,1\n0.5,2\n");
+    assert_int_equal(reb_table_read(&t, f->path), REB_OK);
+    assert_string_equal(t.names[0], "t");
+    assert_string_equal(t.names[1], "x");
+    reb_table_free(&t);
+    reb_signal s;
+    assert_int_equal(reb_signal_read(&s, f->path, NULL), REB_OK); /* time column: fs from it */
+    assert_true(s.fs_hz == 2.0 && s.n == 2);
+    reb_signal_free(&s);
+    put_text(at(f, "blank.csv"), "\" \"\n");
+    expect_error(reb_table_read(&t, f->path), REB_ENODATA, NULL);
+    put_text(at(f, "blank2.csv"), "\"\"\n3\n4\n");
+    assert_int_equal(reb_table_read(&t, f->path), REB_OK);
+    assert_true(t.n_cols == 1 && t.n_rows == 2 && t.data[1] == 4);
+    reb_table_free(&t);
+}
+
+/* UTF-8 validity (RFC 3629) and the '?' replacement used for figure text. */
+static void test_utf8(void **state)
+{
+    (void)state;
+    size_t at = 99;
+    assert_true(reb_utf8_valid("plain.wav", &at));
+    assert_true(reb_utf8_valid("\xc3\xa9t\xc3\xa9 \xe2\x9c\x93 \xf0\x9f\x94\xa7", NULL)); /* é, ✓, a 4-byte one */
+    const struct {
+        const char *s;
+        size_t at;
+    } bad[] = {{"a\xff", 1},          {"\xc0\x80", 0},          {"ab\xed\xa0\x80", 2}, /* overlong NUL, surrogate */
+               {"\xf5\x80\x80\x80", 0}, {"x\xe2\x9c", 1},          {"\x80", 0}};          /* > U+10FFFF, cut, lone */
+    for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) {
+        assert_false(reb_utf8_valid(bad[i].s, &at));
+        assert_int_equal(at, bad[i].at);
+    }
+    char out[32];
+    assert_int_equal(reb_utf8_sanitize("pulse\xff\xfe\xc3\xa9.wav", out, sizeof out), 13);
+    assert_string_equal(out, "pulse??\xc3\xa9.wav");
+    assert_int_equal(reb_utf8_sanitize("\xc3\xa9\xc3\xa9", out, 4), 2); /* cut at a whole character */
+    assert_string_equal(out, "\xc3\xa9");
+}
+
+/* A full disk mid-write (issue 14 item 9: the message read "System error : No space left on
+ * device.", libsndfile's text passed through): a file size limit gives the same failure of
+ * write(2) (EFBIG) without a small file system. In a child process, so the limit stays there. The
+ * message names the file and the system's reason, once, without libsndfile's wording; every
+ * format alike; nothing is left in the folder. */
+static void test_write_fails_cleanly(void **state)
+{
+    fixture *f = *state;
+    static const reb_out_format fmts[] = {REB_OUT_WAV, REB_OUT_F32, REB_OUT_CSV, REB_OUT_MAT};
+    for (size_t k = 0; k < 4; k++) {
+        int pipefd[2];
+        assert_int_equal(pipe(pipefd), 0);
+        pid_t c = fork();
+        assert_true(c >= 0);
+        if (c == 0) {
+            close(pipefd[0]);
+            signal(SIGXFSZ, SIG_IGN);
+            struct rlimit rl = {65536, 65536};
+            setrlimit(RLIMIT_FSIZE, &rl);
+            enum { N = 200000 };
+            double *x = calloc(N, sizeof *x);
+            char path[4200];
+            snprintf(path, sizeof path, "%s/full%s", f->dir, reb_out_format_ext(fmts[k]));
+            int rc = x ? reb_signal_write(path, fmts[k], "x", x, N, 25000) : REB_ENOMEM;
+            char msg[600];
+            int len = snprintf(msg, sizeof msg, "%d|%s", rc, reb_last_error());
+            if (write(pipefd[1], msg, (size_t)len) != len) _exit(3);
+            _exit(0);
+        }
+        close(pipefd[1]);
+        char msg[600] = "";
+        ssize_t got = read(pipefd[0], msg, sizeof msg - 1);
+        close(pipefd[0]);
+        int st;
+        assert_int_equal(waitpid(c, &st, 0), c);
+        assert_true(got > 0);
+        msg[got] = '\0';
+        print_message("%s: %s\n", reb_out_format_ext(fmts[k]), msg);
+        assert_int_equal(atoi(msg), REB_EIO);
+        assert_non_null(strstr(msg, "File too large"));
+        assert_null(strstr(msg, "System error"));
+        assert_true(msg[strlen(msg) - 1] != '.');
+        assert_int_equal(test_dir_count(f->dir), 0);
+    }
+}
+
+/* A pid that no process has: a child that has exited and been reaped. */
+static long dead_pid(void)
+{
+    pid_t c = fork();
+    assert_true(c >= 0);
+    if (c == 0) _exit(0);
+    int st;
+    assert_int_equal(waitpid(c, &st, 0), c);
+    return (long)c;
+}
+
+/* One writer per folder: a second output set on a folder is refused while the first exists (two
+ * generate runs into one folder: the last rename used to win silently); temporaries of dead
+ * processes are removed when the next set is made there, those of live ones and other files are
+ * left alone. */
+static void test_outset_lock_and_sweep(void **state)
+{
+    fixture *f = *state;
+    reb_outset *a, *b;
+    assert_int_equal(reb_outset_create(&a, f->dir), REB_OK);
+    expect_error(reb_outset_create(&b, f->dir), REB_EIO, "in use by another rebsim run");
+    reb_outset_destroy(a);
+    assert_int_equal(reb_outset_create(&b, f->dir), REB_OK); /* free again */
+    reb_outset_destroy(b);
+    char name[160];
+    const long dead = dead_pid();
+    snprintf(name, sizeof name, ".signal.wav.tmp-%ld-Ab12xY", dead);
+    put_text(at(f, name), "left by a killed run");
+    snprintf(name, sizeof name, ".data-000003.h5.tmp-%ld-hdf5ds", dead);
+    put_text(at(f, name), "left by a killed dataset run");
+    snprintf(name, sizeof name, ".marker.wav.tmp-%ld-Zz99zz", (long)getppid());
+    put_text(at(f, name), "a live process's");
+    put_text(at(f, ".notes.tmp-12"), "not a rebsim temporary (no 6-character suffix): kept");
+    put_text(at(f, "keep.csv"), "1\n");
+    assert_int_equal(test_dir_count(f->dir), 5);
+    assert_int_equal(reb_outset_create(&a, f->dir), REB_OK);
+    reb_outset_destroy(a);
+    /* the two dead owners' files went; the live owner's, the look-alike and keep.csv stay */
+    struct stat st;
+    snprintf(name, sizeof name, "%s/.signal.wav.tmp-%ld-Ab12xY", f->dir, dead);
+    assert_int_not_equal(stat(name, &st), 0);
+    snprintf(name, sizeof name, "%s/.data-000003.h5.tmp-%ld-hdf5ds", f->dir, dead);
+    assert_int_not_equal(stat(name, &st), 0);
+    snprintf(name, sizeof name, "%s/.marker.wav.tmp-%ld-Zz99zz", f->dir, (long)getppid());
+    assert_int_equal(stat(name, &st), 0);
+    assert_int_equal(stat(at(f, "keep.csv"), &st), 0);
+    assert_int_equal(stat(at(f, ".notes.tmp-12"), &st), 0);
+    /* the names a writer makes carry its pid */
+    reb_writer *w;
+    assert_int_equal(reb_outset_create(&a, f->dir), REB_OK);
+    assert_int_equal(reb_outset_add_writer(a, &w, "x.f32", REB_OUT_F32, "x", 1000, 1), REB_OK);
+    snprintf(name, sizeof name, ".x.f32.tmp-%ld-", (long)getpid());
+    DIR *d = opendir(f->dir);
+    int found = 0;
+    for (struct dirent *e; d && (e = readdir(d));) found |= strncmp(e->d_name, name, strlen(name)) == 0;
+    if (d) closedir(d);
+    assert_true(found);
+    reb_outset_destroy(a);
+}
+
+/* An audio header's frame count is a claim too: a 1.3 KB FLAC announcing 2^36 - 1 frames had
+ * 512 GiB allocated for them ("out of memory allocating 549755813880 bytes") before anything was
+ * decoded. The buffer grows with what is decoded; the file is "truncated". */
+static void test_read_audio_claimed_frames(void **state)
+{
+    fixture *f = *state;
+    double x[1000];
+    make_signal(x, 1000);
+    for (size_t i = 0; i < 1000; i++) x[i] *= 0.1;
+    put_sndfile(at(f, "small.flac"), SF_FORMAT_FLAC | SF_FORMAT_PCM_16, 8000, 1, x, 1000);
+    FILE *fp = fopen(f->path, "rb");
+    assert_non_null(fp);
+    unsigned char b[8192];
+    size_t n = fread(b, 1, sizeof b, fp);
+    fclose(fp);
+    assert_true(n > 26 && memcmp(b, "fLaC", 4) == 0);
+    b[21] = (unsigned char)((b[21] & 0xF0u) | 0x0Fu); /* STREAMINFO total samples: 36 bits of ones */
+    memset(b + 22, 0xFF, 4);
+    put_bytes(at(f, "huge.flac"), b, n);
+    reb_signal s;
+    expect_error(reb_signal_read(&s, f->path, NULL), REB_EFORMAT, "truncated: only 1000 of 68719476735 frames");
+    assert_null(strstr(reb_last_error(), "memory"));
+    /* a region inside what the file holds still reads */
+    reb_read_options o = reb_read_options_default();
+    o.length_s = 0.1;
+    assert_int_equal(reb_signal_read(&s, f->path, &o), REB_OK);
+    assert_int_equal(s.n, 800);
+    reb_signal_free(&s);
+}
+
+/* A small MAT v5 file builder for crafted (lying) files: little-endian, elements appended to buf. */
+typedef struct {
+    unsigned char b[8192];
+    size_t n;
+} matbuf;
+
+static void mb_u32(matbuf *m, uint32_t v)
+{
+    assert_true(m->n + 4 <= sizeof m->b);
+    for (int k = 0; k < 4; k++) m->b[m->n++] = (unsigned char)(v >> (8 * k));
+}
+
+static void mb_bytes(matbuf *m, const void *p, size_t n)
+{
+    assert_true(m->n + n <= sizeof m->b);
+    memcpy(m->b + m->n, p, n);
+    m->n += n;
+    while (m->n % 8) m->b[m->n++] = 0;
+}
+
+static void mb_header(matbuf *m)
+{
+    memset(m->b, ' ', 116);
+    memset(m->b + 116, 0, 8);
+    m->b[124] = 0x00, m->b[125] = 0x01, m->b[126] = 'I', m->b[127] = 'M';
+    m->n = 128;
+}
+
+/* The parts of an array element after its tag: flags (class), dims, name; no data. */
+static void mb_array_head(matbuf *m, uint32_t cls, uint32_t rows, uint32_t cols, const char *name)
+{
+    mb_u32(m, 6), mb_u32(m, 8), mb_u32(m, cls), mb_u32(m, 0);
+    mb_u32(m, 5), mb_u32(m, 8), mb_u32(m, rows), mb_u32(m, cols);
+    mb_u32(m, 1), mb_u32(m, (uint32_t)strlen(name));
+    mb_bytes(m, name, strlen(name));
+}
+
+static void put_mat(const char *path, const matbuf *m)
+{
+    put_bytes(path, m->b, m->n);
+}
+
+/* .mat files that lie about their sizes: libmatio allocated gigabytes for some and read others
+ * "OK" with zeros in place of the missing samples. Each is refused with one line, quickly. */
+static void test_read_mat_hostile(void **state)
+{
+    fixture *f = *state;
+    reb_signal s;
+    reb_read_options o = opts_fs(25000);
+    /* truncated: a 100-sample one-channel MAT from the project's writer, cut to 532 bytes */
+    double x[100];
+    make_signal(x, 100);
+    assert_int_equal(reb_signal_write(at(f, "full.mat"), REB_OUT_MAT, "signal", x, 100, 25000), REB_OK);
+    FILE *fp = fopen(f->path, "rb");
+    assert_non_null(fp);
+    unsigned char full[2048];
+    size_t nfull = fread(full, 1, sizeof full, fp);
+    fclose(fp);
+    assert_true(nfull > 900);
+    put_bytes(at(f, "half.mat"), full, 532);
+    expect_error(reb_signal_read(&s, f->path, &o), REB_EFORMAT, "truncated");
+    /* one byte short is as truncated as half */
+    put_bytes(at(f, "short.mat"), full, nfull - 1);
+    expect_error(reb_signal_read(&s, f->path, &o), REB_EFORMAT, "MAT");
+    /* the intact file still reads, every sample */
+    assert_int_equal(reb_signal_read(&s, at(f, "full.mat"), &o), REB_OK);
+    assert_int_equal(s.n, 100);
+    for (size_t i = 0; i < 100; i++) assert_true(s.x[i] == x[i]);
+    reb_signal_free(&s);
+
+    /* 1 KB claiming 134 M doubles: dims and byte counts agree with each other, not with the file */
+    matbuf m;
+    mb_header(&m);
+    const uint32_t big = 134217728u;
+    mb_u32(&m, 14), mb_u32(&m, 16 + 16 + 16 + 8 + 8u * big);
+    mb_array_head(&m, 6, big, 1, "sig");
+    mb_u32(&m, 9), mb_u32(&m, 8u * big);
+    double some[100] = {0};
+    mb_bytes(&m, some, sizeof some);
+    put_mat(at(f, "liar.mat"), &m);
+    expect_error(reb_signal_read(&s, f->path, &o), REB_EFORMAT, "truncated");
+
+    /* the same claim inside a compressed element: more than zlib can make of its bytes */
+    matbuf inner;
+    inner.n = 0;
+    mb_u32(&inner, 14), mb_u32(&inner, 16 + 16 + 16 + 8 + 8u * big);
+    mb_array_head(&inner, 6, big, 1, "sig");
+    mb_u32(&inner, 9), mb_u32(&inner, 8u * big);
+    mb_bytes(&inner, some, sizeof some);
+    unsigned char z[4096];
+    uLongf zl = sizeof z;
+    assert_int_equal(compress2(z, &zl, inner.b, (uLong)inner.n, 6), Z_OK);
+    mb_header(&m);
+    mb_u32(&m, 15), mb_u32(&m, (uint32_t)zl);
+    memcpy(m.b + m.n, z, zl);
+    m.n += zl;
+    put_mat(at(f, "zliar.mat"), &m);
+    expect_error(reb_signal_read(&s, f->path, &o), REB_EFORMAT, "compressed");
+
+    /* a cell array of 65536 x 65536 cells in a few hundred bytes (libmatio allocated 32 GiB of
+     * pointers for it while listing the variables), and a struct of 2^31 x 2 fields */
+    mb_header(&m);
+    mb_u32(&m, 14), mb_u32(&m, 48 + 8);
+    mb_array_head(&m, 1, 65536, 65536, "c");
+    mb_u32(&m, 14), mb_u32(&m, 0);
+    put_mat(at(f, "cells.mat"), &m);
+    expect_error(reb_signal_read(&s, f->path, &o), REB_EFORMAT, "cells");
+    mb_header(&m);
+    mb_u32(&m, 14), mb_u32(&m, 48 + 8 + 16 + 8);
+    mb_array_head(&m, 2, 2147483647u, 1, "st");
+    mb_u32(&m, (4u << 16) | 5u), mb_u32(&m, 4); /* field name length 4, small element */
+    mb_u32(&m, 1), mb_u32(&m, 8);
+    mb_bytes(&m, "ab\0\0cd\0\0", 8);
+    mb_u32(&m, 14), mb_u32(&m, 0);
+    put_mat(at(f, "struct.mat"), &m);
+    expect_error(reb_signal_read(&s, f->path, &o), REB_EFORMAT, "fields");
+
+    /* cells nested 100 deep (recursion in libmatio) */
+    mb_header(&m);
+    const size_t depth = 100;
+    /* level d >= 1 holds 40 bytes of head (an empty name) and its child: 48 (depth - 1 - d) + 40 */
+    mb_u32(&m, 14), mb_u32(&m, (uint32_t)(56 + 48 * (depth - 2) + 40));
+    for (size_t d = 0; d < depth; d++) {
+        mb_array_head(&m, 1, 1, 1, d ? "" : "deep");
+        if (d + 1 < depth) mb_u32(&m, 14), mb_u32(&m, (uint32_t)(48 * (depth - 2 - d) + 40));
+    }
+    put_mat(at(f, "deep.mat"), &m);
+    expect_error(reb_signal_read(&s, f->path, &o), REB_EFORMAT, "nested");
+
+    /* a data part shorter than the dimensions say (libmatio filled the rest with zeros) */
+    mb_header(&m);
+    mb_u32(&m, 14), mb_u32(&m, 48 + 8 + 80);
+    mb_array_head(&m, 6, 100, 1, "sig");
+    mb_u32(&m, 9), mb_u32(&m, 80);
+    mb_bytes(&m, some, 80);
+    put_mat(at(f, "few.mat"), &m);
+    expect_error(reb_signal_read(&s, f->path, &o), REB_EFORMAT, "dimensions need");
+
+    /* a well-formed function handle (holding one double) next to the signal: libmatio 1.5 read its
+     * content as cells that Mat_VarFree never frees (a leak on every read, found by the mat fuzz
+     * target; the ASan build saw it), and the file was read "OK" */
+    const double four[4] = {1, 2, 3, 4}, one = 1.5;
+    mb_header(&m);
+    mb_u32(&m, 14), mb_u32(&m, 48 + 64);
+    mb_array_head(&m, 16, 1, 1, "fh");
+    mb_u32(&m, 14), mb_u32(&m, 56);
+    mb_array_head(&m, 6, 1, 1, "");
+    mb_u32(&m, 9), mb_u32(&m, 8);
+    mb_bytes(&m, &one, 8);
+    mb_u32(&m, 14), mb_u32(&m, 48 + 8 + 32);
+    mb_array_head(&m, 6, 4, 1, "signal");
+    mb_u32(&m, 9), mb_u32(&m, 32);
+    mb_bytes(&m, four, 32);
+    put_mat(at(f, "handle.mat"), &m);
+    expect_error(reb_signal_read(&s, f->path, &o), REB_EFORMAT, "function handle");
+    /* the same file without the handle reads, every sample */
+    memmove(m.b + 128, m.b + 128 + 8 + 48 + 64, m.n - (128 + 8 + 48 + 64));
+    m.n -= 8 + 48 + 64;
+    put_mat(at(f, "nohandle.mat"), &m);
+    assert_int_equal(reb_signal_read(&s, f->path, &o), REB_OK);
+    assert_int_equal(s.n, 4);
+    for (size_t i = 0; i < 4; i++) assert_true(s.x[i] == four[i]);
+    reb_signal_free(&s);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -1247,6 +1730,16 @@ int main(void)
         cmocka_unit_test_setup_teardown(test_file_write_atomic, setup, teardown),
         cmocka_unit_test_setup_teardown(test_sha256, setup, teardown),
         cmocka_unit_test_setup_teardown(test_text_time_column_printed, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_speed_file, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_read_subnormal_time_step, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_read_npy_claimed_size, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_read_mat_hostile, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_read_huge_values, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_read_audio_claimed_frames, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_outset_lock_and_sweep, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_text_quoted_cells, setup, teardown),
+        cmocka_unit_test(test_utf8),
+        cmocka_unit_test_setup_teardown(test_write_fails_cleanly, setup, teardown),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

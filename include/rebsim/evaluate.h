@@ -82,6 +82,10 @@ typedef struct {
     int resume;               /* 0: the folder must hold no chunk file; 1: keep the finished ones */
     reb_ds_progress_fn progress; /* may be NULL; examples done of this run's total */
     void *progress_user;
+    reb_cancel_fn cancel;     /* may be NULL; polled by the calling thread at least every 0.2 s while
+                                 it waits and before each chunk file: nonzero stops the run with
+                                 REB_ECANCELED (finished chunk files kept: continue with resume) */
+    void *cancel_user;
 } reb_eval_run_config;
 
 reb_eval_run_config reb_eval_run_config_default(const char *out_dir);
@@ -89,9 +93,11 @@ reb_eval_run_config reb_eval_run_config_default(const char *out_dir);
 /* Generate and analyse every example not yet in a chunk file of cfg->out_dir, on the dataset
  * engine's runner (workers analyse, the calling thread writes whole chunk files). First the first
  * example of each class is generated and analysed, so that a spec that cannot run writes nothing.
+ * The folder is locked for the run (another rebsim run writing into it: REB_EIO "in use").
  * *n_done_before (may be NULL) = examples already present. Returns REB_OK, REB_EINVAL (bad config,
  * the folder holds another spec, chunk files present without resume), REB_EIO, REB_ENOMEM,
- * REB_EINTERNAL, the codes of the generator and of the analysis (message "example i: ..."). */
+ * REB_EINTERNAL, REB_ECANCELED (cfg->cancel), the codes of the generator and of the analysis
+ * (message "example i: ..."). */
 int reb_eval_run(const reb_eval_spec *s, const reb_eval_run_config *cfg, size_t *n_done_before);
 
 /* ---- the aggregate ---- */

@@ -5,10 +5,12 @@
  * NumPy .npy file, with an optional cut, DC removal and sample-rate conversion (libsamplerate).
  * Text tables in general.
  * Writing: streaming array writers (32-bit float WAV, raw float32, CSV, MAT v5) that are atomic:
- * data go to a temporary file "<dir>/.<name>.tmp-XXXXXX" in the destination folder, which is
+ * data go to a temporary file "<dir>/.<name>.tmp-<pid>-XXXXXX" in the destination folder, which is
  * fsync'ed and renamed on commit; without commit the temporary is removed, so a failure never
- * leaves a partial file. Output sets commit several files together (also files that another
- * library writes by name: reb_outset_add_file; result files of tables: results.h).
+ * leaves a partial file (and a killed process's temporaries, named by its pid, are removed by the
+ * next output set made in that folder). Output sets commit several files together (also files that
+ * another library writes by name: reb_outset_add_file; result files of tables: results.h) and hold
+ * the folder's lock, one writer at a time.
  * Text: reb_format_double, the shortest decimal that reads back to the same double.
  *
  * Conventions (see docs/io.md):
@@ -104,7 +106,10 @@ int reb_file_kind_parse(const char *name, reb_file_kind *kind);
  *                sample size) or .npy, non-numeric text cell (line and column), non-uniform or
  *                non-increasing time column (line), a NaN/Inf sample (its 0-based index), a complex
  *                or non-numeric .mat variable, an .npy dtype other than plain real numbers, a file
- *                of a known audio extension that libsndfile cannot decode;
+ *                of a known audio extension that libsndfile cannot decode, a header claiming more
+ *                (or other) data than the file holds (.npy shape; .mat element sizes: the .mat
+ *                structure is checked before libmatio reads it, see docs/io.md), a time step too
+ *                small to give a finite sampling rate;
  *   REB_ENODATA  empty file or no data rows; missing .mat variable or text column (message lists the
  *                names available);
  *   REB_EINVAL   invalid option, missing sampling rate ("give it with --fs"), rate disagreeing with
@@ -123,8 +128,11 @@ void reb_signal_free(reb_signal *s);
  * documents it; it computes in single precision, so relative errors of about 1e-7 are expected).
  * The output is time-aligned with the input (sample k at time k / fs_out_hz) and has
  * ny = round(n * fs_out_hz / fs_in_hz) samples. *y is newly allocated (caller frees with free()).
- * fs_in_hz == fs_out_hz copies. Ratio fs_out/fs_in must lie in [1/256, 256].
- * Returns REB_OK, REB_EINVAL (rates not finite and > 0, ratio out of range, n == 0),
+ * fs_in_hz == fs_out_hz copies. Ratio fs_out/fs_in must lie in [1/256, 256]. Any finite values
+ * (beyond the float range too): the input is scaled by a power of two into the float range and the
+ * output scaled back, exactly.
+ * Returns REB_OK, REB_EINVAL (rates not finite and > 0, ratio out of range, n == 0, a non-finite
+ * sample), REB_ERANGE (the filter's overshoot on samples near DBL_MAX leaves the double range),
  * REB_ENOMEM, REB_EINTERNAL (libsamplerate failed; its message is given). */
 int reb_resample(const double *x, size_t n, double fs_in_hz, double fs_out_hz, double **y, size_t *ny);
 
@@ -164,6 +172,17 @@ void reb_table_free(reb_table *t);
  * header). */
 int reb_table_column(const reb_table *t, const char *name);
 
+/* Read a shaft-speed file: a text table (as reb_table_read) of rows (time in s, speed). Time is
+ * the first column; the speed is the first later column whose header names rpm or Hz (any case;
+ * "rev/min", "rev/s" too), else the second column. unit "rpm" or "hz" (case-insensitive) says the
+ * unit and wins over the header; NULL = from the header (an error when it names neither).
+ * Every row is checked, the message naming the file's line: time finite and strictly increasing,
+ * speed not NaN, not negative, finite ("speed.csv line 3: speed -10 rpm is negative").
+ * *t_s and *shaft_hz (in Hz) get *n newly allocated values (caller frees both with free()).
+ * Returns REB_OK, the codes of reb_table_read, REB_EFORMAT (fewer than two columns, a bad row),
+ * REB_EINVAL (unit unknown or not rpm/hz), REB_ENOMEM. */
+int reb_speed_file_read(const char *path, const char *unit, double **t_s, double **shaft_hz, size_t *n);
+
 /* ------------------------------------------------------------------------------------------------
  * Formatting numbers for text files
  * --------------------------------------------------------------------------------------------- */
@@ -178,6 +197,15 @@ int reb_table_column(const reb_table *t, const char *name);
  * terminating NUL, which is written). Cannot fail; thread-safe (read-only tables). */
 #define REB_FORMAT_DOUBLE_MAX 32
 size_t reb_format_double(double v, char *buf);
+
+/* 1 when the NUL-terminated s is well-formed UTF-8 (RFC 3629: no overlong forms, no surrogates,
+ * nothing above U+10FFFF), else 0 with *bad_at (may be NULL) = the byte offset of the first bad
+ * sequence. File names may hold any bytes; JSON (meta.json) and the figures' text need UTF-8. */
+int reb_utf8_valid(const char *s, size_t *bad_at);
+/* Copy s into out[cap] (cap >= 1) with every byte of a malformed sequence replaced by '?', cut at
+ * a whole character when out is too small; always NUL-terminated. Returns the length written. For
+ * text that is only shown (figure labels), never for text that must name a file. */
+size_t reb_utf8_sanitize(const char *s, char *out, size_t cap);
 
 /* ------------------------------------------------------------------------------------------------
  * Writing: streaming array writers
@@ -261,8 +289,12 @@ typedef struct reb_outset reb_outset;
 
 /* Start a set of files in folder dir. dir is created if missing (only the last level: its parent
  * must exist); if this call created it and the set is destroyed uncommitted, the (empty) folder is
- * removed again. Returns REB_OK, REB_EINVAL (dir empty), REB_EIO (cannot create dir, not a folder,
- * not writable: message with path and system error), REB_ENOMEM. */
+ * removed again. The set holds an exclusive advisory lock (flock) on dir until it is destroyed: a
+ * second set on the same folder, in this or another process (another rebsim run), is refused with
+ * REB_EIO "'dir' is in use by another rebsim run" instead of both writing and the last rename
+ * winning. Under the lock, temporaries of processes that no longer exist (a run killed by SIGKILL)
+ * are removed. Returns REB_OK, REB_EINVAL (dir empty), REB_EIO (cannot create dir, not a folder,
+ * not writable, locked by another run: message with path and reason), REB_ENOMEM. */
 int reb_outset_create(reb_outset **out, const char *dir);
 
 /* The folder of the set (as given). */

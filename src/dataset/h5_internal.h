@@ -39,7 +39,29 @@ hid_t reb__ds_impact_type(void);
 void reb__ds_row_from(reb__ds_row *r, const reb_dataset_spec *spec, const reb_ds_example *ex,
                       uint64_t offset, uint64_t impact_offset);
 
-/* "<dir>/.<name>.tmp-<pid>", and its publication as <dir>/<name> (fsync, rename, fsync dir;
+/* SHA256SUMS: the SHA-256 of every file of a finished folder, in the format `sha256sum -c` reads
+ * ("<64 hex>  <name>" per line), written just before the file that marks completion
+ * (manifest.csv; windows.csv of a run to failure) and checked by reb_dataset_verify. */
+#define REB__DS_SUMS "SHA256SUMS"
+typedef struct {
+    char name[64];
+    char hex[65];
+} reb__ds_sum;
+/* The SHA-256 of out_dir/name into *out (REB_OK, REB_EIO). */
+int reb__ds_sum_file(const char *out_dir, const char *name, reb__ds_sum *out);
+/* Write out_dir/SHA256SUMS atomically. REB_OK, REB_EIO, REB_ENOMEM. */
+int reb__ds_write_sums(const char *out_dir, const reb__ds_sum *files, size_t n);
+
+/* Lock OUT for a run (io_internal.h's advisory folder lock): exclusive (a run to failure: one
+ * process) or shared (the shards of one dataset). The exclusive lock is tried first either way and,
+ * when no other run holds the folder, the temporaries of dead runs are removed under it before a
+ * shared lock takes its place (tried for up to 2 s: another shard holds the exclusive one during
+ * its own sweep). *fd (close with reb__dir_unlock) holds the lock. REB_OK, or REB_EIO
+ * "'OUT' is in use by another rebsim run" (an output set of another command, or another run to
+ * failure, holds it). */
+int reb__ds_lock(const char *dir, int exclusive, int *fd);
+
+/* "<dir>/.<name>.tmp-<pid>-hdf5ds", and its publication as <dir>/<name> (fsync, rename, fsync dir;
  * the temporary is removed on failure). */
 void reb__ds_tmp_name(char *buf, size_t len, const char *dir, const char *name);
 int reb__ds_publish(const char *tmp, const char *dir, const char *name);

@@ -11,6 +11,7 @@
 #include "dataset/generate_internal.h"
 #include "dataset/h5_internal.h"
 #include "dataset/runner_internal.h"
+#include "io/io_internal.h"
 #include "rebsim/error.h"
 #include "rebsim/io.h"
 
@@ -109,7 +110,8 @@ int reb_dataset_run(const reb_dataset_spec *spec, const reb_dataset_run_config *
                 reb__calloc_array(M, sizeof(reb__ds_zrow))};
     if (!todo || !x.batch || !x.zbatch)
         rc = reb__error(REB_ENOMEM, "out of memory for %zu chunk(s) of %zu example(s) in flight", c1 - c0, window);
-    if (!rc) rc = reb__dir_identity(cfg->out_dir, "spec.json", spec->canonical);
+    int lock_fd = -1; /* the folder's lock for the run (reb__dir_identity) */
+    if (!rc) rc = reb__dir_identity(cfg->out_dir, "spec.json", spec->canonical, &lock_fd);
     if (!rc) rc = reb__chunk_dir_scan(cfg->out_dir, "data", ".h5", c0, c1, cfg->resume, &finished);
     if (!rc && finished && !cfg->resume)
         rc = reb__error(REB_EINVAL, "'%s' already holds %zu chunk file(s) of this shard: use --resume",
@@ -134,10 +136,13 @@ int reb_dataset_run(const reb_dataset_spec *spec, const reb_dataset_run_config *
         r.slot_free = ds_slot_free;
         r.progress = cfg->progress;
         r.progress_user = cfg->progress_user;
+        r.cancel = cfg->cancel;
+        r.cancel_user = cfg->cancel_user;
         rc = reb__runner_run(&r);
     }
     free(todo);
     free(x.batch);
     free(x.zbatch);
+    reb__dir_unlock(lock_fd);
     return rc;
 }

@@ -8,40 +8,58 @@
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
+#include <time.h>
 #include <unistd.h>
 
 #include "core/error_internal.h"
 #include "dataset/dataset_internal.h"
+#include "dataset/h5_internal.h"
 #include "dataset/runner_internal.h"
+#include "io/io_internal.h"
 #include "rebsim/error.h"
 #include "rebsim/io.h"
 
-int reb__dir_identity(const char *dir, const char *name, const char *text)
+/* The lock is shared (the shards of one dataset write into OUT together; an output set's exclusive
+ * lock excludes them) and taken exclusive first when no other run holds it, to remove temporaries of
+ * dead runs (reb__ds_lock). The file is created with link(2), which never replaces: of two runs with
+ * different specs started together, exactly one writes it and the other finds a different text and
+ * is refused. */
+int reb__dir_identity(const char *dir, const char *name, const char *text, int *lock_fd)
 {
     struct stat st;
+    *lock_fd = -1;
     if (mkdir(dir, 0777) != 0 && errno != EEXIST)
         return reb__error(REB_EIO, "cannot create folder '%s': %s", dir, strerror(errno));
     if (stat(dir, &st) != 0 || !S_ISDIR(st.st_mode)) return reb__error(REB_EIO, "'%s' is not a folder", dir);
+    int rc = reb__ds_lock(dir, 0, lock_fd);
+    if (rc) return rc;
     char path[4096];
     snprintf(path, sizeof path, "%s/%s", dir, name);
-    if (access(path, F_OK) == 0) {
-        char *old;
-        int rc = reb__ds_read_file(path, "dataset file", &old);
-        if (rc != REB_OK) return rc;
-        size_t n = strlen(old);
-        while (n && (old[n - 1] == '\n')) old[--n] = '\0';
-        int same = strcmp(old, text) == 0;
-        free(old);
-        if (!same) return reb__error(REB_EINVAL, "'%s' holds the output of a different spec (%s differs)", dir, name);
-        return REB_OK;
+    if (access(path, F_OK) != 0) {
+        size_t n = strlen(text);
+        char *t = malloc(n + 2);
+        if (!t) rc = reb__error(REB_ENOMEM, "out of memory");
+        int created = 0;
+        if (!rc) {
+            memcpy(t, text, n);
+            t[n] = '\n';
+            rc = reb__file_write_new(path, t, n + 1, &created);
+        }
+        free(t);
+        if (rc || created) goto out;
     }
-    size_t n = strlen(text);
-    char *t = malloc(n + 2);
-    if (!t) return reb__error(REB_ENOMEM, "out of memory");
-    memcpy(t, text, n);
-    t[n] = '\n';
-    int rc = reb_file_write_atomic(path, t, n + 1);
-    free(t);
+    char *old;
+    if ((rc = reb__ds_read_file(path, "dataset file", &old)) != REB_OK) goto out;
+    size_t n = strlen(old);
+    while (n && (old[n - 1] == '\n')) old[--n] = '\0';
+    int same = strcmp(old, text) == 0;
+    free(old);
+    if (!same) rc = reb__error(REB_EINVAL, "'%s' holds the output of a different spec (%s differs)", dir, name);
+out:
+    if (rc) {
+        reb__dir_unlock(*lock_fd);
+        *lock_fd = -1;
+    }
     return rc;
 }
 
@@ -164,6 +182,12 @@ static void *worker(void *argp)
     }
 }
 
+static int cancelled(size_t done, size_t total)
+{
+    return reb__error(REB_ECANCELED, "cancelled after %zu of %zu example(s) of this run (finished chunk files are "
+                                     "kept: continue with --resume)", done, total);
+}
+
 int reb__runner_run(const reb__runner *r)
 {
     const size_t M = r->chunk, n = r->n_items;
@@ -218,7 +242,18 @@ int reb__runner_run(const reb__runner *r)
         const size_t c = r->todo[t], a = c * M, b = a + M < n ? a + M : n, m = b - a;
         pthread_mutex_lock(&sh.mu);
         for (size_t k = 0; k < m; k++) {
-            while (!sh.stop && !sh.ready[(pos + k) % sh.window]) pthread_cond_wait(&sh.done, &sh.mu);
+            while (!sh.stop && !sh.ready[(pos + k) % sh.window]) {
+                /* a bounded wait, so that a cancel request is seen while long items compute */
+                if (r->cancel && r->cancel(r->cancel_user)) {
+                    set_error(&sh, cancelled(done, n_pos));
+                    break;
+                }
+                struct timespec until;
+                clock_gettime(CLOCK_REALTIME, &until);
+                until.tv_nsec += 200000000L;
+                if (until.tv_nsec >= 1000000000L) until.tv_sec++, until.tv_nsec -= 1000000000L;
+                pthread_cond_timedwait(&sh.done, &sh.mu, &until);
+            }
             if (sh.stop) break;
         }
         if (sh.stop) {
@@ -233,7 +268,7 @@ int reb__runner_run(const reb__runner *r)
         sh.written = pos;
         pthread_cond_broadcast(&sh.work);
         pthread_mutex_unlock(&sh.mu);
-        int wrc = r->write(r->ctx, c, batch, m);
+        int wrc = r->cancel && r->cancel(r->cancel_user) ? cancelled(done, n_pos) : r->write(r->ctx, c, batch, m);
         if (r->slot_free)
             for (size_t k = 0; k < m; k++) r->slot_free(r->ctx, batch + k * r->slot_size);
         if (wrc) {

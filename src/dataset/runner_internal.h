@@ -35,10 +35,14 @@ typedef struct {
     /* After each chunk: items done of this run's total (may be NULL). */
     void (*progress)(void *user, size_t done, size_t total);
     void *progress_user;
+    /* Polled by the calling thread at least every 0.2 s while it waits and before each write;
+     * nonzero stops the run with REB_ECANCELED (finished chunks kept). May be NULL. */
+    int (*cancel)(void *user);
+    void *cancel_user;
 } reb__runner;
 
 /* Run it. Returns REB_OK, the first error of a worker or of write (its message kept), REB_ENOMEM,
- * REB_EINTERNAL (a thread could not be started). */
+ * REB_EINTERNAL (a thread could not be started), REB_ECANCELED (cancel). */
 int reb__runner_run(const reb__runner *r);
 
 /* Chunk files "<prefix>-NNNNNN<ext>" in dir (written as ".<prefix>-NNNNNN<ext>.tmp-..." and
@@ -53,9 +57,12 @@ int reb__chunk_dir_scan(const char *dir, const char *prefix, const char *ext, si
 int reb__chunk_dir_todo(const char *dir, const char *prefix, const char *ext, size_t c0, size_t c1,
                         size_t n_items, size_t chunk, size_t *todo, size_t *n_todo, size_t *n_done);
 
-/* dir (created if missing, one level) holds a file `name` with exactly `text` (+ a newline), or no
- * such file yet (then it is written atomically). REB_EINVAL when it holds another text (what names
- * it in the message: "spec.json"), REB_EIO, REB_ENOMEM. */
-int reb__dir_identity(const char *dir, const char *name, const char *text);
+/* dir (created if missing, one level) is locked for a run (shared: reb__ds_lock, which also removes
+ * the temporaries of dead runs) and holds a file `name` with exactly `text` (+ a newline), or no
+ * such file yet (then it is created atomically with link(2), so that of two runs started together
+ * one writes it). *lock_fd holds the lock until reb__dir_unlock (-1 on failure). REB_EINVAL when it
+ * holds another text (what names it in the message: "spec.json"), REB_EIO (also: in use by another
+ * rebsim run), REB_ENOMEM. */
+int reb__dir_identity(const char *dir, const char *name, const char *text, int *lock_fd);
 
 #endif

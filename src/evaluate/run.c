@@ -13,6 +13,7 @@
 #include "dataset/generate_internal.h"
 #include "dataset/runner_internal.h"
 #include "evaluate/evaluate_internal.h"
+#include "io/io_internal.h"
 #include "rebsim/error.h"
 #include "rebsim/io.h"
 
@@ -114,7 +115,8 @@ int reb_eval_run(const reb_eval_spec *s, const reb_eval_run_config *cfg, size_t 
     size_t *todo = reb__malloc_array(n_chunks ? n_chunks : 1, sizeof *todo);
     if (!todo) return REB_ENOMEM;
     size_t finished = 0, n_todo = 0, before = 0;
-    rc = reb__dir_identity(cfg->out_dir, "spec.json", s->canonical);
+    int lock_fd = -1; /* the folder's lock for the run (reb__dir_identity) */
+    rc = reb__dir_identity(cfg->out_dir, "spec.json", s->canonical, &lock_fd);
     if (!rc) rc = reb__chunk_dir_scan(cfg->out_dir, "eval", ".csv", 0, n_chunks, cfg->resume, &finished);
     if (!rc && finished && !cfg->resume)
         rc = reb__error(REB_EINVAL, "'%s' already holds %zu chunk file(s): use --resume", cfg->out_dir, finished);
@@ -137,8 +139,11 @@ int reb_eval_run(const reb_eval_spec *s, const reb_eval_run_config *cfg, size_t 
         r.write = eval_write;
         r.progress = cfg->progress;
         r.progress_user = cfg->progress_user;
+        r.cancel = cfg->cancel;
+        r.cancel_user = cfg->cancel_user;
         rc = reb__runner_run(&r);
     }
     free(todo);
+    reb__dir_unlock(lock_fd);
     return rc;
 }
