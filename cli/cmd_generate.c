@@ -3,7 +3,6 @@
  * Streams the signal in blocks, so any duration runs in bounded memory, into an output set that
  * is renamed into place only when every file is complete (a failure leaves no partial file).
  * SPDX-License-Identifier: GPL-3.0-or-later */
-#include <ctype.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -390,89 +389,13 @@ static int resolve_order(gen_params *p)
     return 0;
 }
 
-/* Does name contain word (ASCII, case-insensitive)? */
-static int contains_ci(const char *name, const char *word)
-{
-    for (const char *p = name; *p; p++) {
-        size_t k = 0;
-        while (word[k] && p[k] && tolower((unsigned char)p[k]) == word[k]) k++;
-        if (!word[k]) return 1;
-    }
-    return 0;
-}
-
-/* Unit named by a header cell: 1 rpm, 0 Hz, -1 neither. */
-static int header_unit(const char *name)
-{
-    if (contains_ci(name, "rpm") || contains_ci(name, "rev/min")) return 1;
-    if (contains_ci(name, "hz") || contains_ci(name, "rev/s")) return 0;
-    return -1;
-}
-
-/* Read the speed file into rows of (t_s, shaft_hz): time in the first column, speed in the first
- * later column whose header names rpm or Hz (else the second column). Every row is checked here so
- * that a message names the file's own line and unit ("line 7: speed -10 rpm is negative"). */
+/* Read the speed file into rows of (t_s, shaft_hz) (reb_speed_file_read: every row checked, the
+ * message naming the file's own line and unit, "line 7: speed -10 rpm is negative"). */
 static int read_speed_file(gen_params *p, double **t, double **hz, size_t *n)
 {
-    reb_table tab;
-    int rc = reb_table_read(&tab, p->speed_path);
+    int rc = reb_speed_file_read(p->speed_path, p->speed_unit, t, hz, n);
     if (rc != REB_OK) return cli_lib_error(CMD, "speed file", rc), -1;
-    *t = *hz = NULL;
-    if (tab.n_cols < 2) {
-        cli_error(CMD, "speed file %s: needs two columns (time s, speed), found %zu", p->speed_path,
-                  tab.n_cols);
-        goto fail;
-    }
-    size_t col = 1;
-    int scale_rpm = -1;
-    if (tab.names)
-        for (size_t c = 1; c < tab.n_cols && scale_rpm < 0; c++)
-            if ((scale_rpm = header_unit(tab.names[c])) >= 0) col = c;
-    if (p->speed_unit) scale_rpm = strcmp(p->speed_unit, "rpm") == 0; /* the flag wins */
-    if (scale_rpm < 0) {
-        cli_error(CMD, "speed file %s: unit unknown: give --speed-unit rpm|hz or a header naming rpm or hz",
-                  p->speed_path);
-        goto fail;
-    }
-    const char *unit = scale_rpm ? "rpm" : "Hz";
-    for (size_t r = 0; r < tab.n_rows; r++) {
-        const double tr = tab.data[r * tab.n_cols], v = tab.data[r * tab.n_cols + col];
-        const char *why = NULL;
-        char buf[160];
-        if (!isfinite(tr)) why = "time is not finite";
-        else if (r > 0 && !(tr > tab.data[(r - 1) * tab.n_cols])) {
-            snprintf(buf, sizeof buf, "time %.9g s is not after the previous row's %.9g s (times must increase)", tr,
-                     tab.data[(r - 1) * tab.n_cols]);
-            why = buf;
-        } else if (isnan(v)) why = "speed is NaN";
-        else if (v < 0 || !isfinite(v)) {
-            snprintf(buf, sizeof buf, "speed %g %s is %s", v, unit, v < 0 ? "negative" : "infinite");
-            why = buf;
-        }
-        if (why) {
-            cli_error(CMD, "speed file %s line %zu: %s", p->speed_path, tab.line[r], why);
-            goto fail;
-        }
-    }
-    *t = malloc(tab.n_rows * sizeof **t);
-    *hz = malloc(tab.n_rows * sizeof **hz);
-    if (!*t || !*hz) {
-        cli_error(CMD, "out of memory");
-        goto fail;
-    }
-    for (size_t r = 0; r < tab.n_rows; r++) {
-        (*t)[r] = tab.data[r * tab.n_cols];
-        (*hz)[r] = tab.data[r * tab.n_cols + col] / (scale_rpm ? 60.0 : 1.0);
-    }
-    *n = tab.n_rows;
-    reb_table_free(&tab);
     return 0;
-fail:
-    free(*t);
-    free(*hz);
-    *t = *hz = NULL;
-    reb_table_free(&tab);
-    return -1;
 }
 
 /* A reading error, with the library's "--fs" hint renamed to this command's option for that file. */

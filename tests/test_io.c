@@ -1218,6 +1218,34 @@ static void test_text_time_column_printed(void **state)
     }
 }
 
+/* Speed files: unit from the header or the caller, every row checked with its own line. */
+static void test_speed_file(void **state)
+{
+    fixture *f = *state;
+    double *t, *hz;
+    size_t n;
+    put_text(at(f, "s.csv"), "# run-up\ntime_s,temperature,speed_rpm\n0,20,600\n0.5,21,1200\n1.25,22,1800\n");
+    assert_int_equal(reb_speed_file_read(f->path, NULL, &t, &hz, &n), REB_OK);
+    assert_int_equal(n, 3);
+    assert_true(t[2] == 1.25 && hz[0] == 10.0 && hz[2] == 30.0); /* column 2 by its header, rpm / 60 */
+    free(t);
+    free(hz);
+    assert_int_equal(reb_speed_file_read(f->path, "hz", &t, &hz, &n), REB_OK);
+    assert_true(hz[1] == 1200.0); /* the caller's unit wins */
+    free(t);
+    free(hz);
+    expect_error(reb_speed_file_read(f->path, "rad/s", &t, &hz, &n), REB_EINVAL, "rad/s");
+    put_text(at(f, "neg.csv"), "t,rpm\n0,10\n\n0.2,-10\n");
+    expect_error(reb_speed_file_read(f->path, NULL, &t, &hz, &n), REB_EFORMAT, "neg.csv line 4: speed -10 rpm is negative");
+    put_text(at(f, "back.csv"), "t,hz\n0,10\n0.2,11\n0.2,12\n");
+    expect_error(reb_speed_file_read(f->path, NULL, &t, &hz, &n), REB_EFORMAT, "line 4: time 0.2 s is not after");
+    put_text(at(f, "nounit.csv"), "t,v\n0,1\n1,2\n");
+    expect_error(reb_speed_file_read(f->path, NULL, &t, &hz, &n), REB_EINVAL, "unit unknown");
+    put_text(at(f, "one.csv"), "0\n1\n");
+    expect_error(reb_speed_file_read(f->path, "hz", &t, &hz, &n), REB_EFORMAT, "two columns");
+    assert_null(t);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -1247,6 +1275,7 @@ int main(void)
         cmocka_unit_test_setup_teardown(test_file_write_atomic, setup, teardown),
         cmocka_unit_test_setup_teardown(test_sha256, setup, teardown),
         cmocka_unit_test_setup_teardown(test_text_time_column_printed, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_speed_file, setup, teardown),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -164,6 +164,17 @@ void reb_table_free(reb_table *t);
  * header). */
 int reb_table_column(const reb_table *t, const char *name);
 
+/* Read a shaft-speed file: a text table (as reb_table_read) of rows (time in s, speed). Time is
+ * the first column; the speed is the first later column whose header names rpm or Hz (any case;
+ * "rev/min", "rev/s" too), else the second column. unit "rpm" or "hz" (case-insensitive) says the
+ * unit and wins over the header; NULL = from the header (an error when it names neither).
+ * Every row is checked, the message naming the file's line: time finite and strictly increasing,
+ * speed not NaN, not negative, finite ("speed.csv line 3: speed -10 rpm is negative").
+ * *t_s and *shaft_hz (in Hz) get *n newly allocated values (caller frees both with free()).
+ * Returns REB_OK, the codes of reb_table_read, REB_EFORMAT (fewer than two columns, a bad row),
+ * REB_EINVAL (unit unknown or not rpm/hz), REB_ENOMEM. */
+int reb_speed_file_read(const char *path, const char *unit, double **t_s, double **shaft_hz, size_t *n);
+
 /* ------------------------------------------------------------------------------------------------
  * Formatting numbers for text files
  * --------------------------------------------------------------------------------------------- */
