@@ -12,8 +12,7 @@
 
 #include "cli.h"
 #include "cli_plot.h"
-#include "gen_params.h"
-#include "rebsim/bearing.h"
+#include "rebsim/genjob.h"
 #include "rebsim/io.h"
 #include "rebsim/pulse.h"
 #include "rebsim/rebsim.h"
@@ -157,61 +156,34 @@ static int pick(const char *opt, const char *v, const char *const *names, int *o
     return -1;
 }
 
-static int load_from(gen_params *p, const char *path)
+static int load_from(reb_genjob_params *p, const char *path)
 {
-    json_error_t jerr;
-    json_t *meta = json_load_file(path, 0, &jerr);
-    if (!meta) {
-        if (jerr.line > 0) cli_error(CMD, "--from %s: %s (line %d)", path, jerr.text, jerr.line);
-        else cli_error(CMD, "--from %s: %s", path, jerr.text);
-        return -1;
-    }
-    char err[512];
-    int rc = gen_params_from_json(p, meta, err, sizeof err);
-    json_t *inputs = json_object_get(meta, "inputs");
-    json_decref(p->from_inputs);
-    p->from_inputs = json_is_object(inputs) ? json_deep_copy(inputs) : NULL;
-    json_decref(meta);
-    if (rc != 0) cli_error(CMD, "--from %s: %s", path, err);
-    return rc;
+    int rc = reb_genjob_params_load_meta(p, path);
+    if (rc != REB_OK) cli_error(CMD, "--from %s", reb_last_error());
+    return rc == REB_OK ? 0 : -1;
 }
 
-/* An input file named on the command line replaces the one of --from: its checksum is not compared. */
-static void forget_input(gen_params *p, const char *key)
-{
-    if (p->from_inputs) json_object_del(p->from_inputs, key);
-}
+/* Names of the enumerated values, indexed by value, NULL-terminated: the same words as in
+ * meta.json (genjob.h). */
+static const char *const speed_names[] = {"constant", "sine", "ramp", "random", "file", NULL};
+static const char *const interp_names[] = {"monotone", "linear", NULL};
+static const char *const mode_names[] = {"paper", "overlap", NULL};
+static const char *const amp_names[] = {"frf", "none", "power", NULL};
 
-/* Record an input file (path, bytes, SHA-256) in inputs[key]. When reproducing (--from), the file
- * must still be the one that meta.json recorded, else the run stops before writing anything: the
- * same parameters with another pulse, speed or background file would not give the same output.
- * Returns 0 or -1 (message printed). */
-static int record_input(json_t *inputs, const gen_params *p, const char *key, const char *what, const char *opt,
-                        const char *path)
+/* Set a string parameter; an input file named on the command line replaces the one of --from
+ * (key: its "inputs" record, NULL for none), so its checksum is not compared. 0 or -1 (printed). */
+static int set_str(reb_genjob_params *p, char **field, const char *value, const char *input_key)
 {
-    if (!path) return 0;
-    char hex[65];
-    uint64_t n = 0;
-    int rc = reb_file_sha256(path, hex, &n);
-    if (rc != REB_OK) return cli_lib_error(CMD, what, rc), -1;
-    const json_t *was = p->from_inputs ? json_object_get(p->from_inputs, key) : NULL;
-    const char *was_hex = json_string_value(json_object_get(was, "sha256"));
-    if (was && (!was_hex || strcmp(was_hex, hex) != 0)) {
-        cli_error(CMD, "--from: %s '%s' has changed since meta.json was written (sha256 %.12s..., now %.12s..., "
-                  "%llu bytes): restore it, or give %s again to use the new file", what, path,
-                  was_hex ? was_hex : "missing", hex, (unsigned long long)n, opt);
+    if (reb_genjob_params_set_str(field, value) != REB_OK ||
+        (input_key && reb_genjob_params_forget_input(p, input_key) != REB_OK)) {
+        cli_error(CMD, "out of memory");
         return -1;
     }
-    json_t *o = json_object();
-    json_object_set_new(o, "path", json_string(path));
-    json_object_set_new(o, "bytes", json_integer((json_int_t)n));
-    json_object_set_new(o, "sha256", json_string(hex));
-    json_object_set_new(inputs, key, o);
     return 0;
 }
 
 /* Parse the options into p. Returns 0, 1 for --help, -1 on error (message printed). */
-static int parse(int argc, char **argv, gen_params *p, const char **outdir, int *quiet, int *plot)
+static int parse(int argc, char **argv, reb_genjob_params *p, const char **outdir, int *quiet, int *plot)
 {
     cli_parser ps;
     int id;
@@ -244,30 +216,32 @@ static int parse(int argc, char **argv, gen_params *p, const char **outdir, int 
         switch (id) {
         case O_HELP: return 1;
         case O_OUTPUT: *outdir = a; break;
-        case O_FORMAT: gen_params_set_str(&p->format, a); break;
-        case O_FROM: break;
-        case O_BLOCK:
-            if (cli_parse_size(CMD, name, a, &p->block) != 0) return -1;
-            if (p->block == 0) {
-                cli_error(CMD, "--block must be at least 1 sample");
+        case O_FORMAT:
+            if (reb_out_format_parse(a, &p->format) != REB_OK) {
+                cli_error(CMD, "--format: '%s' is not wav, f32, csv or mat", a);
                 return -1;
             }
+            break;
+        case O_FROM: break;
+        case O_BLOCK:
+            if (cli_parse_size(CMD, name, a, &p->block) != 0) return -1; /* range: genjob validate */
             break;
         case O_QUIET: *quiet = 1; break;
         case O_PLOT: *plot = 1; break;
         case O_FS: p->cfg.fs_hz = v; break;
         case O_DURATION: p->cfg.duration_s = v; break;
         case O_PULSE:
-            gen_params_set_str(&p->pulse_path, a);
-            forget_input(p, "pulse_file");
+            if (set_str(p, &p->pulse_file, a, "pulse_file") != 0) return -1;
             break;
         case O_PULSE_FS: p->pulse_fs_hz = v; break;
-        case O_PULSE_VAR: gen_params_set_str(&p->pulse_variable, a); break;
+        case O_PULSE_VAR:
+            if (set_str(p, &p->pulse_variable, a, NULL) != 0) return -1;
+            break;
         case O_PULSE_START: p->pulse_start_s = v; break;
         case O_PULSE_LEN: p->pulse_length_s = v; break;
         case O_PULSE_DC: p->pulse_remove_dc = 1; break;
         case O_SPEED:
-            if (pick(name, a, gen_speed_names, &k) != 0) return -1;
+            if (pick(name, a, speed_names, &k) != 0) return -1;
             sp->kind = (reb_speed_kind)k;
             break;
         case O_RPM: sp->shaft_hz = v / 60.0; break;
@@ -286,8 +260,7 @@ static int parse(int argc, char **argv, gen_params *p, const char **outdir, int 
             if (cli_parse_u64(CMD, name, a, &sp->random_seed) != 0) return -1;
             break;
         case O_SPEED_FILE:
-            gen_params_set_str(&p->speed_path, a);
-            forget_input(p, "speed_file");
+            if (set_str(p, &p->speed_file, a, "speed_file") != 0) return -1;
             sp->kind = REB_SPEED_TABLE;
             break;
         case O_SPEED_UNIT:
@@ -295,31 +268,35 @@ static int parse(int argc, char **argv, gen_params *p, const char **outdir, int 
                 cli_error(CMD, "--speed-unit: '%s' is not rpm or hz", a);
                 return -1;
             }
-            gen_params_set_str(&p->speed_unit, a);
+            if (set_str(p, &p->speed_unit, a, NULL) != 0) return -1;
             break;
         case O_INTERP:
-            if (pick(name, a, gen_interp_names, &k) != 0) return -1;
+            if (pick(name, a, interp_names, &k) != 0) return -1;
             sp->interp = (reb_interp)k;
             break;
         case O_HOLD: sp->hold_ends = 1; break;
         case O_ORDER: p->cfg.impacts.order = v; break;
-        case O_BEARING: gen_params_set_str(&p->bearing, a); break;
-        case O_ELEMENTS: p->geom_n = v; break;
-        case O_ELEM_D: p->geom_d = v; break;
-        case O_PITCH_D: p->geom_D = v; break;
-        case O_ANGLE: p->geom_angle_deg = v; break;
-        case O_FAULT: gen_params_set_str(&p->fault, a); break;
+        case O_BEARING:
+            if (set_str(p, &p->bearing, a, NULL) != 0) return -1;
+            break;
+        case O_ELEMENTS: p->elements = v; break;
+        case O_ELEM_D: p->element_diameter = v; break;
+        case O_PITCH_D: p->pitch_diameter = v; break;
+        case O_ANGLE: p->contact_angle_deg = v; break;
+        case O_FAULT:
+            if (set_str(p, &p->fault, a, NULL) != 0) return -1;
+            break;
         case O_JITTER: p->cfg.impacts.jitter = v; break;
         case O_START_PHASE: p->cfg.impacts.start_phase = v; break;
         case O_SEED:
             if (cli_parse_u64(CMD, name, a, &p->cfg.impacts.seed) != 0) return -1;
             break;
         case O_MODE:
-            if (pick(name, a, gen_mode_names, &k) != 0) return -1;
+            if (pick(name, a, mode_names, &k) != 0) return -1;
             p->cfg.mode = (reb_pulse_mode)k;
             break;
         case O_AMPLITUDE:
-            if (pick(name, a, gen_amp_names, &k) != 0) return -1;
+            if (pick(name, a, amp_names, &k) != 0) return -1;
             p->cfg.amp = (reb_amp_mode)k;
             break;
         case O_AMP_POWER: p->cfg.amp_power = v; break;
@@ -335,8 +312,7 @@ static int parse(int argc, char **argv, gen_params *p, const char **outdir, int 
             if (cli_parse_u64(CMD, name, a, &p->cfg.noise_seed) != 0) return -1;
             break;
         case O_BACKGROUND:
-            gen_params_set_str(&p->background_path, a);
-            forget_input(p, "background_file");
+            if (set_str(p, &p->background_file, a, "background_file") != 0) return -1;
             break;
         case O_BG_GAIN: p->cfg.background_gain = v; break;
         case O_BG_FS: p->background_fs_hz = v; break;
@@ -344,116 +320,6 @@ static int parse(int argc, char **argv, gen_params *p, const char **outdir, int 
         }
     }
     return id < 0 ? -1 : 0;
-}
-
-/* The characteristic order (and cage order) from a bearing, when one is named. */
-static int resolve_order(gen_params *p)
-{
-    if (!p->bearing && p->geom_n <= 0) {
-        if (p->fault) {
-            cli_error(CMD, "--fault needs --bearing or a geometry (--elements ...)");
-            return -1;
-        }
-        return 0;
-    }
-    if (p->bearing && p->geom_n > 0) {
-        cli_error(CMD, "give either --bearing or a geometry, not both");
-        return -1;
-    }
-    reb_bearing_geometry g;
-    if (p->bearing) {
-        const reb_bearing_entry *e;
-        if (reb_bearing_lookup(p->bearing, &e) != REB_OK) return cli_lib_error(CMD, "--bearing", REB_ENODATA), -1;
-        g = e->geometry;
-    } else {
-        if (p->geom_n != floor(p->geom_n)) {
-            cli_error(CMD, "--elements must be a whole number");
-            return -1;
-        }
-        g.n_elements = (size_t)p->geom_n;
-        g.element_diameter = p->geom_d;
-        g.pitch_diameter = p->geom_D;
-        g.contact_angle_rad = p->geom_angle_deg * REB_CLI_PI / 180.0;
-    }
-    reb_fault_kind kind = REB_FAULT_OUTER;
-    if (!p->fault) {
-        cli_error(CMD, "a bearing needs --fault outer|inner|ball|ball2|cage");
-        return -1;
-    }
-    int rc = reb_fault_kind_parse(p->fault, &kind);
-    if (rc == REB_OK) rc = reb_bearing_order(&g, kind, &p->cfg.impacts.order);
-    reb_bearing_orders all;
-    if (rc == REB_OK) rc = reb_bearing_orders_compute(&g, &all);
-    if (rc != REB_OK) return cli_lib_error(CMD, "bearing", rc), -1;
-    if (!p->cage_order_given) p->cfg.cage_order = all.ftf;
-    return 0;
-}
-
-/* Read the speed file into rows of (t_s, shaft_hz) (reb_speed_file_read: every row checked, the
- * message naming the file's own line and unit, "line 7: speed -10 rpm is negative"). */
-static int read_speed_file(gen_params *p, double **t, double **hz, size_t *n)
-{
-    int rc = reb_speed_file_read(p->speed_path, p->speed_unit, t, hz, n);
-    if (rc != REB_OK) return cli_lib_error(CMD, "speed file", rc), -1;
-    return 0;
-}
-
-/* A reading error, with the library's "--fs" hint renamed to this command's option for that file. */
-static void read_error(const char *what, int rc, const char *fs_opt)
-{
-    const char *m = reb_last_error(), *at = strstr(m, "--fs");
-    if (!at) {
-        cli_lib_error(CMD, what, rc);
-        return;
-    }
-    cli_error(CMD, "%s: %.*s%s%s", what, (int)(at - m), m, fs_opt, at + 4);
-}
-
-static int read_pulse(const gen_params *p, reb_signal *pulse)
-{
-    if (!p->pulse_path) {
-        /* options that cut or read a pulse file would be silently ignored: refuse them */
-        if (p->pulse_start_s != 0 || p->pulse_length_s != 0 || p->pulse_remove_dc || p->pulse_fs_hz != 0 ||
-            p->pulse_variable) {
-            cli_error(CMD, "--pulse-start, --pulse-length, --pulse-remove-dc, --pulse-fs and --pulse-variable "
-                      "need --pulse FILE (the built-in pulse is used)");
-            return -1;
-        }
-        int rc = reb_pulse_builtin(p->cfg.fs_hz, &pulse->x, &pulse->n);
-        if (rc != REB_OK) return cli_lib_error(CMD, "--fs", rc), -1;
-        pulse->fs_hz = p->cfg.fs_hz;
-        return 0;
-    }
-    reb_read_options o = reb_read_options_default();
-    o.fs_hz = p->pulse_fs_hz;
-    o.variable = p->pulse_variable;
-    o.start_s = p->pulse_start_s;
-    o.length_s = p->pulse_length_s;
-    o.remove_dc = p->pulse_remove_dc;
-    o.resample_to_hz = p->cfg.fs_hz;
-    int rc = reb_signal_read(pulse, p->pulse_path, &o);
-    if (rc != REB_OK) return read_error("pulse", rc, "--pulse-fs"), -1;
-    return 0;
-}
-
-static json_t *pulse_provenance(const gen_params *p, const reb_signal *pulse)
-{
-    json_t *o = json_object();
-    double peak = 0;
-    for (size_t i = 0; i < pulse->n; i++) peak = fmax(peak, fabs(pulse->x[i]));
-    if (!p->pulse_path) {
-        json_object_set_new(o, "source", json_string("builtin"));
-        json_object_set_new(o, "synthetic", json_true());
-        json_object_set_new(o, "label", json_string(reb_pulse_builtin_label()));
-    } else {
-        json_object_set_new(o, "source", json_string("file"));
-        json_object_set_new(o, "synthetic", json_false());
-        json_object_set_new(o, "path", json_string(p->pulse_path));
-    }
-    json_object_set_new(o, "samples", json_integer((json_int_t)pulse->n));
-    json_object_set_new(o, "length_s", json_real((double)pulse->n / p->cfg.fs_hz));
-    json_object_set_new(o, "peak", json_real(peak));
-    return o;
 }
 
 typedef struct {
@@ -510,15 +376,15 @@ static void gen_plot_block(gen_plot *g, const double *sig, const double *speed, 
 }
 
 /* The figures of --plot into the output set (Figs. 9-10, 12, 13 and 16 of the paper). 0 or -1. */
-static int gen_plot_draw(gen_plot *g, reb_outset *set, const gen_params *p, const reb_synth *s)
+static int gen_plot_draw(gen_plot *g, reb_outset *set, const reb_genjob_params *p, const reb_synth *s)
 {
     int rc = 0;
     cli_plot cp;
     if (cli_plot_open(&cp, CMD, set, &rc) != 0) return -1;
     char tail[96];
     snprintf(tail, sizeof tail, "rebsim generate, seed %llu", (unsigned long long)p->cfg.impacts.seed);
-    cli_plot_set_footer(&cp, p->pulse_path ? 0 : 1, "file", p->pulse_path, tail);
-    const char *yl = p->pulse_path ? "Response [unit of the pulse file]" : "Acceleration [g]";
+    cli_plot_set_footer(&cp, p->pulse_file ? 0 : 1, "file", p->pulse_file, tail);
+    const char *yl = p->pulse_file ? "Response [unit of the pulse file]" : "Acceleration [g]";
     const double fs = p->cfg.fs_hz, mean_hz = reb_speed_mean_hz(reb_synth_speed(s));
     cli_series sig = cli_reducer_series(&g->sig), speed = cli_reducer_series(&g->speed), zoom = cli_reducer_head(&g->sig);
     const size_t m = g->n_imp;
@@ -554,7 +420,7 @@ static int gen_plot_draw(gen_plot *g, reb_outset *set, const gen_params *p, cons
                                        "impact amplitudes (--amplitude none: the FRF is not used)",
                                        "impact amplitudes (f_i / f_mean)^K (--amplitude power: the FRF is not used)"};
     char yl_frf[96];
-    snprintf(yl_frf, sizeof yl_frf, "|H(f)| of the base pulse [%s]", p->pulse_path ? "unit of the file" : "g");
+    snprintf(yl_frf, sizeof yl_frf, "|H(f)| of the base pulse [%s]", p->pulse_file ? "unit of the file" : "g");
     f = cli_plot_figure(&cp, 2, 950, "FRF over the speed range and the impact amplitudes");
     if (f) {
         cli_panel_frf(&cp, reb_figure_panel(f, 0), frf, bins, df, lo, hi, mean_hz, g->imp, m,
@@ -566,47 +432,39 @@ static int gen_plot_draw(gen_plot *g, reb_outset *set, const gen_params *p, cons
     return rc ? -1 : 0;
 }
 
-/* Stream the synthesiser into the output set (and into gp when figures are wanted). Returns 0 or
- * -1 (message printed). */
-static int stream(reb_synth *s, reb_outset *set, const gen_params *p, size_t *n_impacts,
-                  double *sum_period, size_t *n_periods, gen_plot *gp)
+/* Stream the job into the output set (and into gp when figures are wanted). Returns 0 or -1
+ * (message printed). */
+static int stream(reb_genjob *job, reb_outset *set, gen_plot *gp)
 {
-    reb_out_format fmt;
-    if (reb_out_format_parse(p->format, &fmt) != REB_OK) return cli_lib_error(CMD, "--format", REB_EINVAL), -1;
-    const char *ext = reb_out_format_ext(fmt);
+    const reb_genjob_params *p = reb_genjob_params_of(job);
+    const char *ext = reb_out_format_ext(p->format);
     char fsig[64], fmark[64], fspeed[64];
     snprintf(fsig, sizeof fsig, "signal%s", ext);
     snprintf(fmark, sizeof fmark, "marker%s", ext);
     snprintf(fspeed, sizeof fspeed, "speed%s", ext);
     reb_writer *wsig, *wmark, *wspeed;
     FILE *fimp;
-    int rc = reb_outset_add_writer(set, &wsig, fsig, fmt, "signal", p->cfg.fs_hz, 1);
-    if (rc == REB_OK) rc = reb_outset_add_writer(set, &wmark, fmark, fmt, "marker", p->cfg.fs_hz, 1);
-    if (rc == REB_OK) rc = reb_outset_add_writer(set, &wspeed, fspeed, fmt, "shaft_hz", p->cfg.fs_hz, 1);
+    int rc = reb_outset_add_writer(set, &wsig, fsig, p->format, "signal", p->cfg.fs_hz, 1);
+    if (rc == REB_OK) rc = reb_outset_add_writer(set, &wmark, fmark, p->format, "marker", p->cfg.fs_hz, 1);
+    if (rc == REB_OK) rc = reb_outset_add_writer(set, &wspeed, fspeed, p->format, "shaft_hz", p->cfg.fs_hz, 1);
     if (rc == REB_OK) rc = reb_outset_add_text_stream(set, &fimp, "impacts.csv");
     if (rc != REB_OK) return cli_lib_error(CMD, "output", rc), -1;
 
-
-
-    blocks b = {0};
-    b.signal = malloc(p->block * sizeof *b.signal);
-    b.marker = malloc(p->block * sizeof *b.marker);
-    b.speed = malloc(p->block * sizeof *b.speed);
-    b.impacts = malloc(p->block * sizeof *b.impacts);
+    blocks b = {0}; /* the block is bounded (REB_GENJOB_BLOCK_MAX), so block * size cannot overflow */
+    b.signal = calloc(p->block, sizeof *b.signal);
+    b.marker = calloc(p->block, sizeof *b.marker);
+    b.speed = calloc(p->block, sizeof *b.speed);
+    b.impacts = calloc(p->block, sizeof *b.impacts);
     if (!b.signal || !b.marker || !b.speed || !b.impacts) {
         blocks_free(&b);
         cli_error(CMD, "out of memory for a block of %zu samples", p->block);
         return -1;
     }
     fprintf(fimp, "index,t_s,start_sample,period_s,shaft_hz,amplitude\n");
-    *n_impacts = 0;
-    *n_periods = 0;
-    *sum_period = 0;
     for (;;) {
         size_t n = 0, ni = 0;
-        rc = reb_synth_next(s, b.signal, b.marker, b.speed, p->block, b.impacts, p->block, &n, &ni);
-        if (rc != REB_OK) break;
-        if (n == 0) break;
+        rc = reb_genjob_next(job, b.signal, b.marker, b.speed, p->block, b.impacts, p->block, &n, &ni);
+        if (rc != REB_OK || n == 0) break;
         rc = reb_writer_write(wsig, b.signal, n);
         if (rc == REB_OK) rc = reb_writer_write(wmark, b.marker, n);
         if (rc == REB_OK) rc = reb_writer_write(wspeed, b.speed, n);
@@ -621,12 +479,6 @@ static int stream(reb_synth *s, reb_outset *set, const gen_params *p, size_t *n_
             reb_format_double(im->shaft_hz, hz);
             reb_format_double(im->amplitude, amp);
             fprintf(fimp, "%zu,%s,%zu,%s,%s,%s\n", im->index, t_s, im->start, per, hz, amp);
-            /* the last impact's period is NaN when the profile ends before the next one */
-            if (isfinite(im->period_s)) {
-                *sum_period += im->period_s;
-                (*n_periods)++;
-            }
-            (*n_impacts)++;
         }
     }
     blocks_free(&b);
@@ -640,102 +492,97 @@ static int stream(reb_synth *s, reb_outset *set, const gen_params *p, size_t *n_
     return 0;
 }
 
-/* The library names configuration fields (fs_hz, duration_s, ...); a user typed options. Rewrite
- * each field name of a validation message, as a whole word, into its option. */
-static void options_for_fields(char *dst, size_t cap, const char *msg)
+/* The library names parameters by their meta.json keys (fs_hz, pulse_file, ...); a user typed
+ * options. Print msg with each key, as a whole word, replaced by its option. With all_words 0
+ * only the keys that hold an underscore are replaced (messages that quote file contents or
+ * library names); the paths the user gave and quoted names are never rewritten. */
+static void print_with_options(const char *msg, const reb_genjob_params *p, int all_words)
 {
     static const char *const map[][2] = {
         {"fs_hz", "--fs"}, {"duration_s", "--duration"}, {"jitter", "--jitter"}, {"start_phase", "--start-phase"},
         {"cage_order", "--cage-order"}, {"order", "--order"}, {"fm_amp_hz", "--fm-amp"}, {"fm_rate_hz", "--fm-rate"},
-        {"ramp_start_s", "--ramp-start"}, {"ramp_s", "--ramp-length"}, {"random_bw_hz", "--bandwidth"},
-        {"amp_power", "--amp-power"}, {"amp_scatter", "--amp-scatter"}, {"snr_db", "--snr"},
-        {"background_gain", "--background-gain"},
+        {"fm_phase_rad", "--fm-phase"}, {"ramp_start_s", "--ramp-start"}, {"ramp_s", "--ramp-length"},
+        {"random_bw_hz", "--bandwidth"}, {"random_seed", "--speed-seed"}, {"amp_power", "--amp-power"},
+        {"amp_scatter", "--amp-scatter"}, {"snr_db", "--snr"}, {"noise_seed", "--noise-seed"},
+        {"background_gain", "--background-gain"}, {"load_zone_depth", "--load-zone"}, {"cage_mod_depth", "--cage-mod"},
+        {"speed_profile", "--speed"}, {"speed_file", "--speed-file"}, {"speed_unit", "--speed-unit"},
+        {"speed_interp", "--interp"}, {"speed_hold_ends", "--hold-ends"}, {"hold_ends", "--hold-ends"},
+        {"pulse_file", "--pulse"}, {"pulse_fs_hz", "--pulse-fs"}, {"pulse_variable", "--pulse-variable"},
+        {"pulse_start_s", "--pulse-start"}, {"pulse_length_s", "--pulse-length"},
+        {"pulse_remove_dc", "--pulse-remove-dc"}, {"background_file", "--background"},
+        {"background_fs_hz", "--background-fs"}, {"bearing", "--bearing"}, {"fault", "--fault"},
+        {"elements", "--elements"}, {"element_diameter", "--element-diameter"},
+        {"pitch_diameter", "--pitch-diameter"}, {"contact_angle_deg", "--contact-angle"}, {"block", "--block"},
+        {"seed", "--seed"},
     };
+    const char *paths[] = {p->pulse_file, p->speed_file, p->background_file};
+    char dst[1024];
     size_t k = 0;
-    while (*msg && k + 1 < cap) {
+    while (*msg && k + 1 < sizeof dst) {
+        size_t keep = 0;
+        for (size_t i = 0; i < 3; i++)
+            if (paths[i] && paths[i][0] && strncmp(msg, paths[i], strlen(paths[i])) == 0 && strlen(paths[i]) > keep)
+                keep = strlen(paths[i]);
+        if (!keep && *msg == '\'') { /* a quoted name ('nosuch', 'rebsim bearing --list') stays as it is */
+            const char *q = strchr(msg + 1, '\'');
+            if (q) keep = (size_t)(q - msg) + 1;
+        }
         size_t w = 0;
-        while (msg[w] == '_' || (msg[w] >= 'a' && msg[w] <= 'z') || (msg[w] >= '0' && msg[w] <= '9')) w++;
+        if (!keep)
+            while (msg[w] == '_' || (msg[w] >= 'a' && msg[w] <= 'z') || (msg[w] >= '0' && msg[w] <= '9')) w++;
         const char *rep = NULL;
         for (size_t i = 0; w && i < sizeof map / sizeof map[0]; i++)
-            if (strlen(map[i][0]) == w && strncmp(msg, map[i][0], w) == 0) rep = map[i][1];
-        if (rep) {
-            for (const char *r = rep; *r && k + 1 < cap; r++) dst[k++] = *r;
-            msg += w;
-        } else if (w) {
-            for (size_t i = 0; i < w && k + 1 < cap; i++) dst[k++] = msg[i];
-            msg += w;
-        } else {
-            dst[k++] = *msg++;
-        }
+            if (strlen(map[i][0]) == w && strncmp(msg, map[i][0], w) == 0 && (all_words || strchr(map[i][0], '_')))
+                rep = map[i][1];
+        const char *from = rep ? rep : msg;
+        size_t len = keep ? keep : w ? w : 1;
+        for (size_t i = 0; i < (rep ? strlen(rep) : len) && k + 1 < sizeof dst; i++) dst[k++] = from[i];
+        msg += len;
     }
     dst[k] = '\0';
+    cli_error(CMD, "%s", dst);
 }
 
-static int run(gen_params *p, const char *outdir, int quiet, int plot)
+/* meta.json of a finished job, newly allocated (NULL: message printed). */
+static char *meta_text(const reb_genjob *job)
+{
+    size_t len = 0;
+    int rc = reb_genjob_meta_json(job, NULL, 0, &len);
+    char *text = rc == REB_ERANGE ? malloc(len + 1) : NULL;
+    if (text && (rc = reb_genjob_meta_json(job, text, len + 1, &len)) == REB_OK) return text;
+    free(text);
+    cli_lib_error(CMD, "meta.json", rc == REB_OK || rc == REB_ERANGE ? REB_ENOMEM : rc);
+    return NULL;
+}
+
+static int run(const reb_genjob_params *given, const char *outdir, int quiet, int plot)
 {
     int status = REB_EXIT_FAIL;
-    double *tab_t = NULL, *tab_hz = NULL;
-    size_t tab_n = 0;
-    reb_signal pulse = {0}, bg = {0};
-    reb_synth *s = NULL;
+    reb_genjob *job = NULL;
     reb_outset *set = NULL;
-    json_t *meta = NULL, *inputs = NULL;
     char *text = NULL;
     gen_plot gp;
     memset(&gp, 0, sizeof gp);
 
-    if (resolve_order(p) != 0) goto done;
-    inputs = json_object();
-    if (!inputs || record_input(inputs, p, "pulse_file", "pulse file", "--pulse", p->pulse_path) != 0 ||
-        record_input(inputs, p, "speed_file", "speed file", "--speed-file",
-                     p->cfg.speed.kind == REB_SPEED_TABLE ? p->speed_path : NULL) != 0 ||
-        record_input(inputs, p, "background_file", "background file", "--background", p->background_path) != 0)
-        goto done;
-    if (p->cfg.speed.kind == REB_SPEED_TABLE) {
-        if (!p->speed_path) {
-            cli_error(CMD, "--speed file needs --speed-file FILE");
-            goto done;
-        }
-        if (read_speed_file(p, &tab_t, &tab_hz, &tab_n) != 0) goto done;
-        p->cfg.speed.table_t_s = tab_t;
-        p->cfg.speed.table_hz = tab_hz;
-        p->cfg.speed.table_n = tab_n;
-    }
-    int rc = reb_gen_config_validate(&p->cfg);
+    /* parameters first (no file read), then the inputs and the generator */
+    int rc = reb_genjob_params_validate(given);
     if (rc != REB_OK) {
-        char msg[600];
-        options_for_fields(msg, sizeof msg, reb_last_error());
-        cli_error(CMD, "%s", msg);
+        print_with_options(reb_last_error(), given, 1);
         goto done;
     }
-    reb_out_format fmt;
-    if (reb_out_format_parse(p->format, &fmt) != REB_OK) {
-        cli_lib_error(CMD, "--format", REB_EINVAL);
-        goto done;
-    }
-    if (read_pulse(p, &pulse) != 0) goto done;
-    rc = reb_synth_create(&s, &p->cfg, pulse.x, pulse.n);
+    rc = reb_genjob_create(&job, given, NULL);
     if (rc != REB_OK) {
-        cli_lib_error(CMD, p->pulse_path ? "pulse file" : "built-in pulse", rc);
+        print_with_options(reb_last_error(), given, 0);
         goto done;
     }
-    if (p->background_path) {
-        reb_read_options o = reb_read_options_default();
-        o.fs_hz = p->background_fs_hz;
-        o.resample_to_hz = p->cfg.fs_hz;
-        rc = reb_signal_read(&bg, p->background_path, &o);
-        if (rc == REB_OK) rc = reb_synth_set_background(s, bg.x, bg.n);
-        if (rc != REB_OK) {
-            read_error("background", rc, "--background-fs");
-            goto done;
-        }
-    }
+    const reb_genjob_params *p = reb_genjob_params_of(job);
+    const reb_synth *s = reb_genjob_synth(job);
     /* refuse a length the format cannot hold before generating anything (WAV, MAT: 32-bit sizes) */
-    if (reb_synth_length(s) > reb_out_format_max_frames(fmt, 1)) {
-        size_t max = reb_out_format_max_frames(fmt, 1);
+    const size_t max = reb_out_format_max_frames(p->format, 1);
+    if (reb_synth_length(s) > max) {
         cli_error(CMD, "--format %s holds at most %zu samples per file (%.0f s at %g Hz), not %zu: use --format f32 "
-                  "or csv for longer signals", p->format, max, (double)max / p->cfg.fs_hz, p->cfg.fs_hz,
-                  reb_synth_length(s));
+                  "or csv for longer signals", reb_out_format_ext(p->format) + 1, max, (double)max / p->cfg.fs_hz,
+                  p->cfg.fs_hz, reb_synth_length(s));
         goto done;
     }
     rc = reb_outset_create(&set, outdir);
@@ -743,49 +590,9 @@ static int run(gen_params *p, const char *outdir, int quiet, int plot)
         cli_lib_error(CMD, "output folder", rc);
         goto done;
     }
-    size_t n_imp = 0, n_per = 0;
-    double sum_period = 0;
     if (plot && gen_plot_init(&gp, reb_synth_length(s), p->cfg.fs_hz) != 0) goto done;
-    if (stream(s, set, p, &n_imp, &sum_period, &n_per, plot ? &gp : NULL) != 0) goto done;
-    const double mean_period = n_per ? sum_period / (double)n_per : 0.0;
-
-    /* meta.json: no time stamp or host, so that the same parameters give the same bytes */
-    meta = json_object();
-    json_object_set_new(meta, "rebsim_version", json_string(reb_version()));
-    json_object_set_new(meta, "model", json_string("hybrid model, Jablonski 2022, Energies 15(13) 4819"));
-    json_object_set_new(meta, "parameters", gen_params_to_json(p));
-    json_object_set_new(meta, "pulse", pulse_provenance(p, &pulse));
-    json_object_set_new(meta, "inputs", inputs); /* input files with their checksums */
-    inputs = NULL;
-    json_t *summary = json_object();
-    json_object_set_new(summary, "samples", json_integer((json_int_t)reb_synth_length(s)));
-    json_object_set_new(summary, "impacts", json_integer((json_int_t)n_imp));
-    /* null when no impact has a known period (fewer than two impacts) */
-    json_object_set_new(summary, "mean_period_s", n_per ? json_real(mean_period) : json_null());
-    json_object_set_new(summary, "mean_shaft_hz", json_real(reb_speed_mean_hz(reb_synth_speed(s))));
-    json_object_set_new(meta, "summary", summary);
-    json_t *files = json_object();
-    const char *ext = reb_out_format_ext(fmt);
-    char name[64];
-    snprintf(name, sizeof name, "signal%s", ext);
-    json_object_set_new(files, "signal", json_string(name));
-    snprintf(name, sizeof name, "marker%s", ext);
-    json_object_set_new(files, "marker", json_string(name));
-    snprintf(name, sizeof name, "speed%s", ext);
-    json_object_set_new(files, "speed", json_string(name));
-    json_object_set_new(files, "impacts", json_string("impacts.csv"));
-    json_object_set_new(meta, "files", files);
-    text = json_dumps(meta, JSON_INDENT(2) | JSON_REAL_PRECISION(17));
-    if (!text) {
-        cli_error(CMD, "meta.json: out of memory");
-        goto done;
-    }
-    size_t len = strlen(text);
-    char *with_nl = realloc(text, len + 2);
-    if (!with_nl) goto done;
-    text = with_nl;
-    text[len] = '\n';
-    text[len + 1] = '\0';
+    if (stream(job, set, plot ? &gp : NULL) != 0) goto done;
+    if (!(text = meta_text(job))) goto done;
     rc = reb_outset_add_text(set, "meta.json", text);
     if (rc == REB_OK && plot && gen_plot_draw(&gp, set, p, s) != 0) goto done;
     if (rc == REB_OK) rc = reb_outset_commit(set);
@@ -794,31 +601,27 @@ static int run(gen_params *p, const char *outdir, int quiet, int plot)
         goto done;
     }
     if (!quiet) {
-        printf("rebsim generate: %zu samples at %g Hz, %zu impacts, mean period %.5f s%s\n",
-               reb_synth_length(s), p->cfg.fs_hz, n_imp, mean_period,
-               p->pulse_path ? "" : " (built-in SYNTHETIC pulse)");
+        const double mean_period = reb_genjob_impacts(job) > 1 ? reb_genjob_mean_period_s(job) : 0.0;
+        const char *ext = reb_out_format_ext(p->format);
+        printf("rebsim generate: %zu samples at %g Hz, %zu impacts, mean period %.5f s%s\n", reb_synth_length(s),
+               p->cfg.fs_hz, reb_genjob_impacts(job), isfinite(mean_period) ? mean_period : 0.0,
+               reb_genjob_pulse_synthetic(job) ? " (built-in SYNTHETIC pulse)" : "");
         printf("rebsim generate: wrote %s/{signal,marker,speed}%s, impacts.csv, meta.json%s\n", outdir, ext,
                plot ? ", plot_{signal,marker,speed,frf}.{png,svg}" : "");
     }
     status = REB_EXIT_OK;
 done:
     free(text);
-    json_decref(meta);
-    json_decref(inputs);
     gen_plot_free(&gp);
     reb_outset_destroy(set);
-    reb_synth_destroy(s);
-    reb_signal_free(&pulse);
-    reb_signal_free(&bg);
-    free(tab_t);
-    free(tab_hz);
+    reb_genjob_destroy(job);
     return status;
 }
 
 int cmd_generate(int argc, char **argv)
 {
-    gen_params p;
-    gen_params_init(&p);
+    reb_genjob_params p;
+    reb_genjob_params_init(&p);
     const char *outdir = NULL;
     int quiet = 0, plot = 0;
     int rc = parse(argc, argv, &p, &outdir, &quiet, &plot);
@@ -833,6 +636,6 @@ int cmd_generate(int argc, char **argv)
         cli_error(CMD, "missing -o DIR (see 'rebsim generate --help')");
         status = REB_EXIT_USAGE;
     } else status = run(&p, outdir, quiet, plot);
-    gen_params_free(&p);
+    reb_genjob_params_free(&p);
     return status;
 }

@@ -203,7 +203,7 @@ expect_fail from_bad_type "parameters.order: must be a number" --from "$T/badmet
 head -c 300 "$T/ref/meta.json" > "$T/cutmeta.json"
 expect_fail from_truncated "cutmeta.json: premature end" --from "$T/cutmeta.json"
 expect_fail from_missing "nosuch.json: unable to open" --from "$T/nosuch.json"
-expect_fail pulse_cut_without_file "need --pulse FILE" --pulse-start 0.1
+expect_fail pulse_cut_without_file "need --pulse (the built-in" --pulse-start 0.1
 expect_fail pulse_negative_length "region length -1" --pulse "$T/ref/signal.wav" --pulse-length -1
 expect_fail pulse_region_past_end "after the end" --pulse "$T/ref/signal.wav" --pulse-start 5
 expect_fail fs_outside_builtin "fs 1e+12 Hz outside" --fs 1e12

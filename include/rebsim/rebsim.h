@@ -13,6 +13,7 @@
 #include "rebsim/speed.h"
 #include "rebsim/impacts.h"
 #include "rebsim/synth.h"
+#include "rebsim/genjob.h"
 #include "rebsim/pulse.h"
 #include "rebsim/bearing.h"
 #include "rebsim/io.h"
