@@ -19,13 +19,7 @@
 
 #define CMD "pulse"
 
-/* Defaults the library has no config default for: the command's own choices. */
-#define PRE_TRIGGER_S 0.0005 /* select: kept before the onset (reb_pulse_cut takes it as an argument) */
-static const double inspect_lengths[] = {0.5, 0.2, 0.05, 0.01}; /* inspect: trimmed lengths in s */
-#define INSPECT_PEAKS 8
-#define INSPECT_HALF_WIDTH_HZ 50.0 /* reb_pulse_resonances: "typ. 50" (pulse.h) */
-#define INSPECT_FLOOR_DB 30.0      /* reb_pulse_resonances: "typ. 30" (pulse.h) */
-#define INSPECT_PLOT_MAX 8         /* inspect --plot: at most this many panels */
+#define INSPECT_PLOT_MAX 8 /* inspect --plot: at most this many panels */
 
 /* builtin: the rate of the paper's reference case (reb_gen_config_default, the default of rebsim
  * generate), so the written pulse fits a default generate run. */
@@ -34,10 +28,12 @@ static double builtin_fs_default(void) { return reb_gen_config_default().fs_hz; 
 static void help(void)
 {
     /* select: the onset detector's defaults of reb_hit_config_default (pulse.h) */
-    const reb_hit_config hc = reb_hit_config_default(1.0);
+    const reb_pulse_select_config sc = reb_pulse_select_config_default(1.0);
+    const reb_hit_config hc = sc.hits;
+    const reb_pulse_inspect_config ic = reb_pulse_inspect_config_default();
     char lengths[128] = "";
-    for (size_t i = 0, k = 0; i < sizeof inspect_lengths / sizeof *inspect_lengths && k < sizeof lengths; i++)
-        k += (size_t)snprintf(lengths + k, sizeof lengths - k, "%s%g", i ? "," : "", inspect_lengths[i]);
+    for (size_t i = 0, k = 0; i < ic.n_lengths && k < sizeof lengths; i++)
+        k += (size_t)snprintf(lengths + k, sizeof lengths - k, "%s%g", i ? "," : "", ic.lengths_s[i]);
     printf(
         "usage: rebsim pulse select RECORDING [options] [-o PULSE]\n"
         "       rebsim pulse inspect PULSE [options]\n"
@@ -73,7 +69,7 @@ static void help(void)
         "coarser resolution) and the highest characteristic frequency each length supports (1/length).\n"
         "  PULSE                     pulse file (as RECORDING above; --fs, --channel, --variable)\n"
         "  --lengths L1,L2,...       lengths in s (default %s)\n"
-        "  --peaks N                 resonances per length (default %d)\n"
+        "  --peaks N                 resonances per length (default %zu)\n"
         "  --half-width HZ           a resonance is the largest bin within +/-HZ (default %g)\n"
         "  --floor-db DB             ignore peaks more than DB below the strongest (default %g)\n"
         "  --exp-window END          multiply each trimmed length (after its DC removal) by an\n"
@@ -88,8 +84,8 @@ static void help(void)
         "  -o, --output PULSE        write it (.wav, .f32, .csv, .mat)\n\n"
         "Bad input (no hit found, every hit saturated, a recording shorter than the requested\n"
         "length) prints one line 'rebsim pulse: error: ...' and exits with a non-zero status.\n",
-        hc.threshold_db, hc.refractory_s, PRE_TRIGGER_S, lengths, INSPECT_PEAKS, INSPECT_HALF_WIDTH_HZ,
-        INSPECT_FLOOR_DB, INSPECT_PLOT_MAX, builtin_fs_default());
+        hc.threshold_db, hc.refractory_s, sc.pre_trigger_s, lengths, ic.max_peaks, ic.half_width_hz,
+        ic.floor_db, INSPECT_PLOT_MAX, builtin_fs_default());
 }
 
 /* Print s as a JSON string literal (file names may hold quotes, backslashes, control bytes). */
@@ -206,75 +202,6 @@ static void print_hits(const char *path, const reb_signal *s, const reb_recordin
         }
 }
 
-/* Median of x[n] into *m (GSL's selection on a copy); -1 when the copy cannot be made. */
-static int median_of(const double *x, size_t n, double *m)
-{
-    double *t = malloc(n * sizeof *t);
-    if (!t) return -1;
-    memcpy(t, x, n * sizeof *t);
-    *m = gsl_stats_median(t, 1, n);
-    free(t);
-    return 0;
-}
-
-/* H1 impulse response from every unsaturated hit whose segment fits (Sec. 2.2 alternative: a
- * force-normalised pulse). *h has the length of the chosen pulse. */
-static int h1_pulse(const select_args *a, const reb_signal *resp, const reb_hit *hits, size_t nh,
-                    double dc, size_t len, double **h_out, size_t *used)
-{
-    reb_signal force = {NULL, 0, 0};
-    int ex = read_signal(a->force, &a->in, &force);
-    if (ex != REB_EXIT_OK) return ex;
-    ex = REB_EXIT_FAIL;
-    double *fs = NULL, *xs = NULL, *h = NULL;
-    if (force.n != resp->n || force.fs_hz != resp->fs_hz) {
-        cli_error(CMD, "--force %s: %zu samples at %g Hz, the recording has %zu at %g Hz", a->force,
-                  force.n, force.fs_hz, resp->n, resp->fs_hz);
-        goto out;
-    }
-    double fdc = 0.0;
-    const size_t pre = (size_t)llround(a->pre_s * resp->fs_hz);
-    const int fits = len > 0 && nh <= SIZE_MAX / len / sizeof *fs;
-    if (fits && median_of(force.x, force.n, &fdc) == 0) {
-        fs = malloc(nh * len * sizeof *fs);
-        xs = malloc(nh * len * sizeof *xs);
-        h = malloc(len * sizeof *h);
-    }
-    if (!fs || !xs || !h) {
-        cli_error(CMD, "out of memory");
-        goto out;
-    }
-    size_t k = 0;
-    for (size_t i = 0; i < nh; i++) {
-        size_t start = hits[i].onset > pre ? hits[i].onset - pre : 0;
-        if (hits[i].saturated || start + len > hits[i].end) continue;
-        for (size_t j = 0; j < len; j++) {
-            fs[k * len + j] = force.x[start + j] - fdc;
-            xs[k * len + j] = resp->x[start + j] - dc;
-        }
-        k++;
-    }
-    if (k == 0) {
-        cli_error(CMD, "--force: no unsaturated hit has %zu samples before the next one", len);
-        goto out;
-    }
-    int rc = reb_pulse_h1(fs, xs, len, k, h, NULL);
-    if (rc != REB_OK) {
-        ex = cli_lib_error(CMD, "H1", rc);
-        goto out;
-    }
-    *h_out = h;
-    h = NULL;
-    *used = k;
-    ex = REB_EXIT_OK;
-out:
-    free(h);
-    free(xs);
-    free(fs);
-    reb_signal_free(&force);
-    return ex;
-}
-
 /* --plot: the pulse and its figures (Figs. 3-4 of the paper) in one output set in the folder of
  * a->out, the figures named after the pulse file; nothing appears unless everything does. */
 static int write_pulse_plot(const char *path, const select_args *a, const reb_signal *s,
@@ -341,89 +268,58 @@ static int write_pulse_plot(const char *path, const select_args *a, const reb_si
     return ex;
 }
 
-/* --adc-bits N: the largest positive code of an N-bit ADC, 2^(N-1) - 1 (the rail a clipped hit
- * sits on; the negative rail -2^(N-1) lies beyond it), in the unit of the samples: raw integer
- * codes, or integer PCM audio as the io layer reads it, normalised to [-1, 1) (code / 2^(N-1)).
- * A recording whose |x| never exceeds 1 is taken as normalised (as raw codes it would use one LSB). */
-static double adc_full_scale(size_t bits, const reb_signal *s)
+static int run_select(const char *path, const select_args *a)
 {
-    double xmax = 0.0;
-    for (size_t i = 0; i < s->n; i++) xmax = fmax(xmax, fabs(s->x[i]));
-    const double codes = ldexp(1.0, (int)bits - 1);
-    return (codes - 1.0) / (xmax <= 1.0 ? codes : 1.0);
-}
-
-static int run_select(const char *path, const select_args *args)
-{
-    reb_signal s = {NULL, 0, 0};
-    reb_hit *hits = NULL;
-    double *pulse = NULL;
-    size_t nh = 0, np = 0, chosen = 0;
-    int ex = read_signal(path, &args->in, &s);
+    reb_signal s = {NULL, 0, 0}, force = {NULL, 0, 0};
+    reb_pulse_selection sel;
+    memset(&sel, 0, sizeof sel);
+    int ex = read_signal(path, &a->in, &s);
     if (ex != REB_EXIT_OK) return ex;
-    select_args adc = *args;
-    if (adc.adc_bits) adc.full_scale = adc_full_scale(adc.adc_bits, &s);
-    const select_args *a = &adc;
-    reb_hit_config c = reb_hit_config_default(s.fs_hz);
-    c.full_scale = a->full_scale;
-    c.threshold_db = a->threshold_db;
-    c.refractory_s = a->refractory_s;
-    reb_recording_stats st;
-    int rc = reb_hits_find(s.x, s.n, &c, &hits, &nh, &st);
+    if (a->force && (ex = read_signal(a->force, &a->in, &force)) != REB_EXIT_OK) goto out;
+    ex = REB_EXIT_FAIL;
+    if (a->force && (force.n != s.n || force.fs_hz != s.fs_hz)) {
+        cli_error(CMD, "--force %s: %zu samples at %g Hz, the recording has %zu at %g Hz", a->force, force.n,
+                  force.fs_hz, s.n, s.fs_hz);
+        goto out;
+    }
+    reb_pulse_select_config c = reb_pulse_select_config_default(s.fs_hz);
+    c.hits.full_scale = a->full_scale;
+    c.hits.threshold_db = a->threshold_db;
+    c.hits.refractory_s = a->refractory_s;
+    c.adc_bits = (unsigned)a->adc_bits;
+    c.pre_trigger_s = a->pre_s;
+    c.length_s = a->length_s;
+    c.keep_dc = a->keep_dc;
+    c.exp_end = a->exp_end;
+    int rc = reb_pulse_select(s.x, s.n, a->force ? force.x : NULL, &c, &sel);
     if (rc != REB_OK) {
         ex = cli_lib_error(CMD, path, rc);
         goto out;
     }
-    rc = reb_hits_choose(hits, nh, &chosen);
-    if (rc != REB_OK) {
-        ex = cli_lib_error(CMD, path, rc);
-        goto out;
-    }
-    rc = reb_pulse_cut(s.x, s.n, s.fs_hz, &hits[chosen], a->keep_dc ? 0.0 : st.dc, a->pre_s, a->length_s,
-                       &pulse, &np);
-    if (rc != REB_OK) {
-        ex = cli_lib_error(CMD, path, rc);
-        goto out;
-    }
-    size_t used = 0;
-    if (a->force) {
-        double *h = NULL;
-        ex = h1_pulse(a, &s, hits, nh, a->keep_dc ? 0.0 : st.dc, np, &h, &used);
-        if (ex != REB_EXIT_OK) goto out;
-        free(pulse);
-        pulse = h;
-    }
-    /* The pulse starts `from` samples before the onset (the pre-trigger, clamped at the start). */
-    const size_t pre = (size_t)llround(a->pre_s * s.fs_hz);
-    const size_t from = pre < hits[chosen].onset ? pre : hits[chosen].onset;
-    const double start_s = (double)(hits[chosen].onset - from) / s.fs_hz;
-    if (a->exp_end < 1.0) {
-        /* The H1 impulse response starts at its sample 0 (causal, no pre-trigger): window it all. */
-        rc = reb_pulse_exp_window(pulse, np, a->force || from >= np ? 0 : from, a->exp_end);
-        if (rc != REB_OK) {
-            ex = cli_lib_error(CMD, "exponential window", rc);
-            goto out;
-        }
-    }
+    select_args shown = *a; /* with --adc-bits, the range it gives */
+    shown.full_scale = sel.full_scale;
     if (a->out) {
-        ex = a->plot ? write_pulse_plot(path, a, &s, &st, hits, nh, chosen, pulse, np)
-                     : write_pulse(a->out, "pulse", pulse, np, s.fs_hz);
+        ex = a->plot ? write_pulse_plot(path, &shown, &s, &sel.stats, sel.hits, sel.n_hits, sel.chosen, sel.pulse,
+                                        sel.n_pulse)
+                     : write_pulse(a->out, "pulse", sel.pulse, sel.n_pulse, s.fs_hz);
         if (ex != REB_EXIT_OK) goto out;
     }
-    print_hits(path, &s, &st, a, hits, nh, chosen);
+    print_hits(path, &s, &sel.stats, &shown, sel.hits, sel.n_hits, sel.chosen);
+    const reb_hit *h = &sel.hits[sel.chosen];
     if (a->json) {
         printf(",\n  \"pulse_start_s\": %.6f,\n  \"pulse_samples\": %zu,\n  \"pulse_s\": %.6f,\n"
                "  \"h1_hits\": %zu,\n  \"output\": ",
-               start_s, np, (double)np / s.fs_hz, used);
+               sel.start_s, sel.n_pulse, (double)sel.n_pulse / s.fs_hz, sel.h1_hits);
         if (a->out) json_string(a->out);
         else printf("null");
         printf("\n}\n");
     } else {
-        printf("chosen: hit %zu at %.5f s, %.1f %% of the range\n", chosen + 1, hits[chosen].onset_s,
-               100.0 * hits[chosen].fraction);
-        if (a->force) printf("pulse: H1 impulse response averaged over %zu hits (response per unit force sample)\n", used);
+        printf("chosen: hit %zu at %.5f s, %.1f %% of the range\n", sel.chosen + 1, h->onset_s, 100.0 * h->fraction);
+        if (a->force)
+            printf("pulse: H1 impulse response averaged over %zu hits (response per unit force sample)\n", sel.h1_hits);
         if (a->out) {
-            printf("wrote %s: %zu samples (%.6g s) from %.5f s\n", a->out, np, (double)np / s.fs_hz, start_s);
+            printf("wrote %s: %zu samples (%.6g s) from %.5f s\n", a->out, sel.n_pulse, (double)sel.n_pulse / s.fs_hz,
+                   sel.start_s);
             const char *sl = strrchr(a->out, '/'), *dot = strrchr(a->out, '.');
             int stem = (int)(dot && dot > (sl ? sl + 1 : a->out) ? dot - a->out : (ptrdiff_t)strlen(a->out));
             if (a->plot) printf("wrote %.*s_hits.png and %.*s_decay.png (and .svg)\n", stem, a->out, stem, a->out);
@@ -431,8 +327,8 @@ static int run_select(const char *path, const select_args *args)
     }
     ex = REB_EXIT_OK;
 out:
-    free(pulse);
-    free(hits);
+    reb_pulse_selection_free(&sel);
+    reb_signal_free(&force);
     reb_signal_free(&s);
     return ex;
 }
@@ -442,12 +338,14 @@ static int cmd_select(int argc, char **argv)
     select_args a;
     memset(&a, 0, sizeof a);
     /* The onset detector's defaults (pulse.h); run_select hands them back to reb_hits_find. */
-    const reb_hit_config hc = reb_hit_config_default(1.0);
-    a.full_scale = hc.full_scale;
-    a.threshold_db = hc.threshold_db;
-    a.refractory_s = hc.refractory_s;
-    a.pre_s = PRE_TRIGGER_S;
-    a.exp_end = 1.0; /* no exponential window */
+    const reb_pulse_select_config sc = reb_pulse_select_config_default(1.0);
+    a.full_scale = sc.hits.full_scale;
+    a.threshold_db = sc.hits.threshold_db;
+    a.refractory_s = sc.hits.refractory_s;
+    a.pre_s = sc.pre_trigger_s;
+    a.length_s = sc.length_s;
+    a.keep_dc = sc.keep_dc;
+    a.exp_end = sc.exp_end;
     cli_parser p;
     int id;
     double v;
@@ -551,102 +449,85 @@ static void inspect_panel(cli_plot *cp, reb_figure *f, size_t L, const double *x
     }
 }
 
-static int run_inspect(const char *path, const read_args *in, const double *lengths, size_t nl,
-                       size_t max_peaks, double hw, double floor_db, double exp_end, int json,
+static int run_inspect(const char *path, const read_args *in, const reb_pulse_inspect_config *ic, int json,
                        const char *plot_dir)
 {
     reb_signal s = {NULL, 0, 0};
     int ex = read_signal(path, in, &s);
     if (ex != REB_EXIT_OK) return ex;
     ex = REB_EXIT_FAIL;
-    reb_resonance *res = calloc(nl * max_peaks, sizeof *res);
-    size_t *nf = calloc(nl, sizeof *nf), ref = 0;
-    double *x = malloc(s.n * sizeof *x), *amp = malloc((s.n / 2 + 1) * sizeof *amp);
+    reb_pulse_inspection r;
+    memset(&r, 0, sizeof r);
+    double *amp = malloc((s.n / 2 + 1) * sizeof *amp);
     reb_outset *set = NULL;
     reb_figure *fig = NULL;
     cli_plot cp;
     int prc = 0;
     cp.have_scratch = 0;
-    if (!res || !nf || !x || !amp) {
+    if (!amp) {
         cli_error(CMD, "out of memory");
         goto out;
     }
+    int rc = reb_pulse_inspect(s.x, s.n, s.fs_hz, ic, &r);
+    if (rc != REB_OK) {
+        ex = cli_lib_error(CMD, path, rc);
+        goto out;
+    }
     if (plot_dir) {
-        int rc = reb_outset_create(&set, plot_dir);
+        rc = reb_outset_create(&set, plot_dir);
         if (rc != REB_OK) {
             ex = cli_lib_error(CMD, "--plot", rc);
             goto out;
         }
         if (cli_plot_open(&cp, CMD, set, &prc) != 0) goto out;
         cli_plot_set_footer(&cp, cli_plot_is_builtin(s.x, s.n, s.fs_hz), "file", path, "rebsim pulse inspect");
-        fig = cli_plot_figure(&cp, nl, 200 + 225 * nl, "Amplitude spectra of the trimmed pulses and their resonances");
+        fig = cli_plot_figure(&cp, r.n_trims, 200 + 225 * r.n_trims,
+                              "Amplitude spectra of the trimmed pulses and their resonances");
         if (prc) goto out;
-    }
-    for (size_t L = 0; L < nl; L++) {
-        size_t m = (size_t)llround(lengths[L] * s.fs_hz);
-        if (m > s.n) {
-            cli_error(CMD, "%s: the pulse is %.6g s, shorter than the requested length %.6g s", path,
-                      (double)s.n / s.fs_hz, lengths[L]);
-            goto out;
+        for (size_t L = 0; L < r.n_trims; L++) {
+            const reb_pulse_trim *t = &r.trims[L];
+            inspect_panel(&cp, fig, L, t->x, t->samples, s.fs_hz, t->length_s, t->resonances, t->n_resonances, amp);
         }
-        if (lengths[L] > lengths[ref]) ref = L;
-        /* Sec. 2.3 trims the pulse from its start; the trimmed part gets its own DC removed. */
-        memcpy(x, s.x, m * sizeof *x);
-        reb_pulse_remove_dc(x, m, 0);
-        /* Item 4 pre-processing: an exponential window over the trimmed part (modal-test practice
-         * for responses that have not decayed within the record; it widens every peak). */
-        int rc = exp_end < 1.0 ? reb_pulse_exp_window(x, m, 0, exp_end) : REB_OK;
-        if (rc == REB_OK) rc = reb_pulse_resonances(x, m, s.fs_hz, hw, floor_db, res + L * max_peaks, max_peaks, &nf[L]);
-        if (rc != REB_OK) {
-            ex = cli_lib_error(CMD, path, rc);
-            goto out;
-        }
-        if (plot_dir) inspect_panel(&cp, fig, L, x, m, s.fs_hz, lengths[L], res + L * max_peaks, nf[L], amp);
-    }
-    if (plot_dir) {
         cli_plot_save(&cp, fig, "plot_trimmed_spectra");
         fig = NULL;
         cli_plot_close(&cp);
-        int rc = prc ? REB_OK : reb_outset_commit(set);
+        rc = prc ? REB_OK : reb_outset_commit(set);
         if (prc || rc != REB_OK) {
             if (!prc) cli_lib_error(CMD, "--plot", rc);
             goto out;
         }
     }
-    const double df_ref = s.fs_hz / (double)llround(lengths[ref] * s.fs_hz);
+    const size_t ref = r.reference;
     if (json) {
         printf("{\n  \"pulse\": ");
         json_string(path);
         printf(",\n  \"fs_hz\": %.9g,\n  \"reference_length_s\": %.6g,\n  \"exp_window\": %.9g,\n"
-               "  \"lengths\": [\n", s.fs_hz, lengths[ref], exp_end);
+               "  \"lengths\": [\n", s.fs_hz, r.trims[ref].length_s, ic->exp_end);
     }
     else printf("pulse: %s, %.9g Hz, %.6g s; agreement against the %.6g s spectrum%s\n", path, s.fs_hz,
-                (double)s.n / s.fs_hz, lengths[ref], exp_end < 1.0 ? "; exponential window" : "");
-    for (size_t L = 0; L < nl; L++) {
-        const size_t m = (size_t)llround(lengths[L] * s.fs_hz);
-        const double df = s.fs_hz / (double)m, tol = fmax(df, df_ref);
-        size_t agree = 0;
+                (double)s.n / s.fs_hz, r.trims[ref].length_s, ic->exp_end < 1.0 ? "; exponential window" : "");
+    for (size_t L = 0; L < r.n_trims; L++) {
+        const reb_pulse_trim *t = &r.trims[L];
+        const double tol = fmax(t->resolution_hz, r.trims[ref].resolution_hz);
         if (json)
             printf("    {\"length_s\": %.6g, \"samples\": %zu, \"resolution_hz\": %.6g, "
                    "\"max_characteristic_hz\": %.6g, \"resonances\": [",
-                   lengths[L], m, df, 1.0 / lengths[L]);
+                   t->length_s, t->samples, t->resolution_hz, t->max_characteristic_hz);
         else
             printf("\nlength %.6g s: %zu samples, resolution %.6g Hz, highest characteristic frequency "
                    "%.6g Hz (1/length)\n  %-10s %-9s %s\n",
-                   lengths[L], m, df, 1.0 / lengths[L], "freq_hz", "level_db", "agrees");
-        for (size_t i = 0; i < nf[L]; i++) {
-            const reb_resonance *r = &res[L * max_peaks + i];
-            int ok = 0;
-            for (size_t j = 0; j < nf[ref]; j++) ok |= fabs(res[ref * max_peaks + j].freq_hz - r->freq_hz) <= tol;
-            agree += (size_t)ok;
+                   t->length_s, t->samples, t->resolution_hz, t->max_characteristic_hz, "freq_hz", "level_db", "agrees");
+        for (size_t i = 0; i < t->n_resonances; i++) {
+            const reb_resonance *q = &t->resonances[i];
             if (json)
                 printf("%s{\"freq_hz\": %.6g, \"level_db\": %.3f, \"amplitude\": %.9g, \"agrees\": %s}",
-                       i ? ", " : "", r->freq_hz, r->level_db, r->amplitude, ok ? "true" : "false");
+                       i ? ", " : "", q->freq_hz, q->level_db, q->amplitude, t->agrees[i] ? "true" : "false");
             else
-                printf("  %-10.1f %-9.2f %s\n", r->freq_hz, r->level_db, L == ref ? "(reference)" : ok ? "yes" : "no");
+                printf("  %-10.1f %-9.2f %s\n", q->freq_hz, q->level_db,
+                       L == ref ? "(reference)" : t->agrees[i] ? "yes" : "no");
         }
-        if (json) printf("], \"agree\": %zu}%s\n", agree, L + 1 < nl ? "," : "");
-        else if (L != ref) printf("  %zu of %zu agree within %.6g Hz\n", agree, nf[L], tol);
+        if (json) printf("], \"agree\": %zu}%s\n", t->n_agree, L + 1 < r.n_trims ? "," : "");
+        else if (L != ref) printf("  %zu of %zu agree within %.6g Hz\n", t->n_agree, t->n_resonances, tol);
     }
     if (json) printf("  ]\n}\n");
     else if (plot_dir) printf("\nwrote %s/plot_trimmed_spectra.png and .svg\n", plot_dir);
@@ -655,10 +536,8 @@ out:
     reb_figure_destroy(fig);
     cli_plot_close(&cp);
     reb_outset_destroy(set);
+    reb_pulse_inspection_free(&r);
     free(amp);
-    free(x);
-    free(nf);
-    free(res);
     reb_signal_free(&s);
     return ex;
 }
@@ -667,8 +546,9 @@ static int cmd_inspect(int argc, char **argv)
 {
     read_args in = {0.0, 0, NULL, 0};
     double *lengths = NULL, v;
-    size_t nl = 0, max_peaks = INSPECT_PEAKS;
-    double hw = INSPECT_HALF_WIDTH_HZ, floor_db = INSPECT_FLOOR_DB, exp_end = 1.0;
+    reb_pulse_inspect_config ic = reb_pulse_inspect_config_default();
+    size_t nl = 0, max_peaks = ic.max_peaks;
+    double hw = ic.half_width_hz, floor_db = ic.floor_db, exp_end = ic.exp_end;
     int json = 0, id, ex = REB_EXIT_USAGE;
     const char *plot_dir = NULL;
     cli_parser p;
@@ -724,9 +604,15 @@ static int cmd_inspect(int argc, char **argv)
         cli_error(CMD, "--plot draws at most %d lengths (got %zu)", INSPECT_PLOT_MAX, nl);
         goto out;
     }
-    ex = run_inspect(p.positional[1], &in, lengths ? lengths : inspect_lengths,
-                     lengths ? nl : sizeof inspect_lengths / sizeof *inspect_lengths, max_peaks, hw,
-                     floor_db, exp_end, json, plot_dir);
+    if (lengths) {
+        ic.lengths_s = lengths;
+        ic.n_lengths = nl;
+    }
+    ic.max_peaks = max_peaks;
+    ic.half_width_hz = hw;
+    ic.floor_db = floor_db;
+    ic.exp_end = exp_end;
+    ex = run_inspect(p.positional[1], &in, &ic, json, plot_dir);
 out:
     free(lengths);
     return ex;

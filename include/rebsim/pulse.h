@@ -196,6 +196,111 @@ typedef struct {
 int reb_pulse_resonances(const double *x, size_t n, double fs_hz, double half_width_hz,
                          double floor_db, reb_resonance *out, size_t max_peaks, size_t *n_found);
 
+/* ------------------------------------------------------------------------------------------------
+ * The whole selection in one call (`rebsim pulse select`, Sec. 2.2): find the hits, choose the
+ * largest unsaturated one, cut it, optionally replace it by the H1 impulse response from a force
+ * channel and apply an exponential window.
+ * ---------------------------------------------------------------------------------------------- */
+
+typedef struct {
+    reb_hit_config hits;   /* onset detector and rating (hits.fs_hz: the recording's rate);
+                              hits.full_scale the ADC range, 0 = unknown */
+    unsigned adc_bits;     /* 2 .. 32: the samples are N-bit ADC codes and the range is the largest
+                              positive code 2^(N-1) - 1, in the unit of the samples: raw integer
+                              codes, or integer PCM audio read normalised to [-1, 1) (code / 2^(N-1));
+                              a recording whose |x| never exceeds 1 is taken as normalised. Replaces
+                              hits.full_scale (give one of the two). 0 (default) = not given */
+    double pre_trigger_s;  /* kept before the onset in s, >= 0; default 0.0005 (0.5 ms) */
+    double length_s;       /* pulse length in s, >= 0; 0 (default) = to the hit's decay time */
+    int keep_dc;           /* 1: keep the recording's DC; 0 (default): subtract its median */
+    double exp_end;        /* exponential window from the onset (the H1 response: from its first
+                              sample) down to exp_end at the last sample, 0 < exp_end <= 1;
+                              default 1 = no window (reb_pulse_exp_window) */
+} reb_pulse_select_config;
+
+/* The defaults above, with reb_hit_config_default(fs_hz). */
+reb_pulse_select_config reb_pulse_select_config_default(double fs_hz);
+
+/* What reb_pulse_select found. hits and pulse are owned (reb_pulse_selection_free). */
+typedef struct {
+    reb_hit *hits;             /* every hit, in time order */
+    size_t n_hits;
+    size_t chosen;             /* index of the chosen hit in hits */
+    reb_recording_stats stats; /* of the recording */
+    double full_scale;         /* the range used: hits.full_scale, the ADC's, or 0 = unknown */
+    double *pulse;             /* the base pulse: the cut hit (DC removed unless keep_dc), or the
+                                  H1 impulse response of the same length; exp window applied */
+    size_t n_pulse;
+    double start_s;            /* time in the recording of the cut's first sample: onset - pre-trigger
+                                  (clamped at 0) */
+    size_t h1_hits;            /* hits averaged into the H1 response; 0 without force */
+} reb_pulse_selection;
+
+/* Select the base pulse from x[n] (cfg->hits.fs_hz). force: NULL, or the force channel of the
+ * hammer (n samples at the same rate): the pulse is then the H1 impulse response (reb_pulse_h1)
+ * averaged over every unsaturated hit whose segment holds the pulse's length, force and response
+ * each minus its median (the response's DC only without keep_dc).
+ * out is filled (free with reb_pulse_selection_free; on failure all zero).
+ * Returns REB_OK, REB_EINVAL (a config field out of range, naming it: pre_trigger_s, length_s,
+ * exp_end, adc_bits, both full_scale and adc_bits), the codes of reb_hits_find (REB_ENODATA: no hit),
+ * reb_hits_choose (REB_ENODATA: every hit saturated), reb_pulse_cut (REB_ERANGE: the recording or
+ * the next hit ends before the requested length), reb_pulse_h1, REB_ENODATA (force: no unsaturated
+ * hit holds the pulse's length before the next one), REB_ENOMEM. */
+int reb_pulse_select(const double *x, size_t n, const double *force, const reb_pulse_select_config *cfg,
+                     reb_pulse_selection *out);
+/* Free what s owns and zero it. Accepts NULL. */
+void reb_pulse_selection_free(reb_pulse_selection *s);
+
+/* ------------------------------------------------------------------------------------------------
+ * Inspection at several trimmed lengths (`rebsim pulse inspect`, Sec. 2.2 / Fig. 6): the pulse
+ * trimmed from its start to each length, its own DC removed, optionally exponentially windowed,
+ * its dominant resonances (reb_pulse_resonances), and their agreement with those of the longest
+ * length: a resonance agrees when it lies within max(its resolution, the longest's) of one of the
+ * longest length's resonances. 1/length is the highest characteristic frequency a pulse of that
+ * length supports (one pulse per impact period).
+ * ---------------------------------------------------------------------------------------------- */
+
+typedef struct {
+    const double *lengths_s; /* trimmed lengths in s, each > 0 (borrowed); default a static
+                                {0.5, 0.2, 0.05, 0.01} (the paper's) */
+    size_t n_lengths;        /* >= 1; default 4 */
+    size_t max_peaks;        /* resonances per length, 1 .. 1000; default 8 */
+    double half_width_hz;    /* a resonance is the largest bin within +/- this, > 0; default 50 */
+    double floor_db;         /* ignore peaks more than this below the strongest, > 0; default 30 */
+    double exp_end;          /* exponential window from 1 to exp_end over each trimmed length,
+                                0 < exp_end <= 1; default 1 = none */
+} reb_pulse_inspect_config;
+
+reb_pulse_inspect_config reb_pulse_inspect_config_default(void);
+
+/* One trimmed length. */
+typedef struct {
+    double length_s;              /* as requested */
+    size_t samples;               /* round(length_s fs_hz) */
+    double resolution_hz;         /* fs_hz / samples */
+    double max_characteristic_hz; /* 1 / length_s */
+    double *x;                    /* the trimmed pulse as analysed (DC removed, windowed), samples */
+    reb_resonance *resonances;    /* strongest first */
+    size_t n_resonances;
+    int *agrees;                  /* per resonance: 1 = agrees with the longest length */
+    size_t n_agree;               /* how many agree */
+} reb_pulse_trim;
+
+typedef struct {
+    reb_pulse_trim *trims; /* one per length, in the order given */
+    size_t n_trims;
+    size_t reference;      /* index of the longest length (the first of equal ones) */
+} reb_pulse_inspection;
+
+/* Inspect x[n] at fs_hz (cfg NULL = defaults). out is filled (free with
+ * reb_pulse_inspection_free; on failure all zero). Returns REB_OK, REB_EINVAL (fs_hz, a config
+ * field, naming it), REB_ERANGE ("the pulse is X s, shorter than the requested length Y s"), the
+ * codes of reb_pulse_resonances, REB_ENOMEM. */
+int reb_pulse_inspect(const double *x, size_t n, double fs_hz, const reb_pulse_inspect_config *cfg,
+                      reb_pulse_inspection *out);
+/* Free what r owns and zero it. Accepts NULL. */
+void reb_pulse_inspection_free(reb_pulse_inspection *r);
+
 #ifdef __cplusplus
 }
 #endif
