@@ -31,8 +31,8 @@ int cli_lib_error(const char *cmd, const char *what, int code);
 
 /* An audio file read without --channel must have one channel: with several, the first would be
  * taken silently (a DE/FE recording analysed on the wrong sensor). path was just read with o
- * (channel 0); reads channel 1 to find out. 0 when mono or not audio, else -1 (printed, naming
- * --channel). */
+ * (channel 0); reb_signal_check_mono finds out. 0 when mono or not audio, else -1 (printed,
+ * naming --channel). */
 int cli_check_mono(const char *cmd, const char *path, const reb_read_options *o);
 
 /* Strict number parsing: the whole string must be a finite number. 0 on success, -1 on error

@@ -30,15 +30,7 @@ int cli_lib_error(const char *cmd, const char *what, int code)
 
 int cli_check_mono(const char *cmd, const char *path, const reb_read_options *read_options)
 {
-    reb_file_kind k = reb_file_kind_from_path(path);
-    if (k != REB_FILE_SNDFILE && k != REB_FILE_AUTO) return 0;
-    reb_read_options o = *read_options;
-    if (o.kind != REB_FILE_AUTO && o.kind != REB_FILE_SNDFILE) return 0;
-    o.channel = 1;
-    o.fs_hz = 0.0;
-    reb_signal second = {NULL, 0, 0};
-    if (reb_signal_read(&second, path, &o) != REB_OK) return 0;
-    reb_signal_free(&second);
+    if (reb_signal_check_mono(path, read_options) == REB_OK) return 0;
     cli_error(cmd, "%s has several channels: choose one with --channel N (0-based: 0 = first)", path);
     return -1;
 }

@@ -1246,6 +1246,27 @@ static void test_speed_file(void **state)
     assert_null(t);
 }
 
+/* Several channels read without a choice are refused; mono audio and other kinds pass. */
+static void test_check_mono(void **state)
+{
+    fixture *f = *state;
+    reb_writer *w;
+    const double frames[6] = {0.1, -0.2, 0.3, -0.4, 0.5, -0.6};
+    assert_int_equal(reb_writer_create(&w, at(f, "st.wav"), REB_OUT_WAV, NULL, 8000.0, 2), REB_OK);
+    assert_int_equal(reb_writer_write(w, frames, 3), REB_OK);
+    assert_int_equal(reb_writer_commit(w), REB_OK);
+    reb_writer_destroy(w);
+    expect_error(reb_signal_check_mono(f->path, NULL), REB_EINVAL, "st.wav has 2 channels: choose one");
+    reb_read_options o = reb_read_options_default();
+    o.kind = REB_FILE_F32; /* read as raw bytes it is one channel */
+    assert_int_equal(reb_signal_check_mono(f->path, &o), REB_OK);
+    assert_int_equal(reb_signal_write(at(f, "mono.wav"), REB_OUT_WAV, NULL, frames, 6, 8000.0), REB_OK);
+    assert_int_equal(reb_signal_check_mono(f->path, NULL), REB_OK);
+    put_text(at(f, "two.csv"), "a,b\n1,2\n3,4\n");
+    assert_int_equal(reb_signal_check_mono(f->path, NULL), REB_OK); /* columns are chosen by name or index */
+    assert_int_equal(reb_signal_check_mono(at(f, "nosuch.wav"), NULL), REB_OK); /* the read says why */
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -1276,6 +1297,7 @@ int main(void)
         cmocka_unit_test_setup_teardown(test_sha256, setup, teardown),
         cmocka_unit_test_setup_teardown(test_text_time_column_printed, setup, teardown),
         cmocka_unit_test_setup_teardown(test_speed_file, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_check_mono, setup, teardown),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -115,6 +115,13 @@ int reb_file_kind_parse(const char *name, reb_file_kind *kind);
  *   REB_ENOMEM. */
 int reb_signal_read(reb_signal *out, const char *path, const reb_read_options *opt);
 
+/* An audio file read without a choice of channel must have one channel: with several, channel 0
+ * would be taken silently (a drive-end / fan-end recording analysed on the wrong sensor). REB_OK
+ * when path is not audio (by opt->kind or its extension), cannot be opened as audio (the read says
+ * why), or has one channel; REB_EINVAL "PATH has N channels: choose one (0-based: 0 = first)".
+ * opt NULL = defaults. Opens the file's header only. */
+int reb_signal_check_mono(const char *path, const reb_read_options *opt);
+
 /* Free s->x and reset s to {NULL, 0, 0}. Accepts NULL and an already freed signal. */
 void reb_signal_free(reb_signal *s);
 

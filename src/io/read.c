@@ -382,6 +382,22 @@ int reb_signal_read(reb_signal *out, const char *path, const reb_read_options *o
     return REB_OK;
 }
 
+int reb_signal_check_mono(const char *path, const reb_read_options *opt_in)
+{
+    assert(path);
+    const reb_read_options opt = opt_in ? *opt_in : reb_read_options_default();
+    const reb_file_kind kind = opt.kind == REB_FILE_AUTO ? reb_file_kind_from_path(path) : opt.kind;
+    if (kind != REB_FILE_SNDFILE && kind != REB_FILE_AUTO) return REB_OK;
+    SF_INFO info;
+    memset(&info, 0, sizeof info);
+    SNDFILE *sf = sf_open(path, SFM_READ, &info);
+    if (!sf) return REB_OK; /* not audio: reb_signal_read says what it is */
+    sf_close(sf);
+    if (info.channels > 1)
+        return reb__error(REB_EINVAL, "%s has %d channels: choose one (0-based: 0 = first)", path, info.channels);
+    return REB_OK;
+}
+
 void reb_signal_free(reb_signal *s)
 {
     if (!s) return;
