@@ -4,6 +4,7 @@ project(rebsim VERSION 0.1.0 LANGUAGES C
 
 include(CTest)
 include(GNUInstallDirs)
+include(CheckCCompilerFlag)
 
 option(REB_WERROR "Treat warnings as errors" OFF)
 option(REB_SANITIZE "Build with AddressSanitizer + UndefinedBehaviorSanitizer" OFF)
@@ -47,6 +48,13 @@ set(REB_DEPS PkgConfig::FFTW3 PkgConfig::SNDFILE PkgConfig::GSL PkgConfig::MATIO
 add_library(rebsim_obj OBJECT ${REB_LIB_SOURCES})
 target_include_directories(rebsim_obj PUBLIC ${CMAKE_SOURCE_DIR}/include PRIVATE ${CMAKE_SOURCE_DIR}/src)
 target_compile_options(rebsim_obj PRIVATE ${REB_WARNINGS})
+# the shared library exports reb_* for callers, not for interposition: calls between its own
+# functions may then be direct and inlined (as in the static library; 30 % of the generation time
+# through Python went to PLT calls without it)
+check_c_compiler_flag(-fno-semantic-interposition REB_HAVE_NO_SEM_INTERPOSITION)
+if(REB_HAVE_NO_SEM_INTERPOSITION)
+  target_compile_options(rebsim_obj PRIVATE -fno-semantic-interposition)
+endif()
 target_link_libraries(rebsim_obj PUBLIC ${REB_DEPS})
 
 add_library(rebsim SHARED $<TARGET_OBJECTS:rebsim_obj>)
@@ -129,6 +137,35 @@ if(BUILD_TESTING)
     set_tests_properties(${name} PROPERTIES
       ENVIRONMENT "REB_DATA_DIR=${REB_DATA_DIR};REB_TMP=${CMAKE_BINARY_DIR}/testtmp" SKIP_RETURN_CODE 77)
   endforeach()
+endif()
+
+# --- Python package: python/rebsim over the shared library (ctypes), tested with pytest through the
+#     same build's librebsim and rebsim program. Debian's /usr/bin/python3 has python3-numpy and the
+#     other modules (scripts/install-deps.sh); a python3 found first on PATH (pyenv, conda) may not,
+#     so it is used only when /usr/bin/python3 does not exist. The sanitizer build loads its
+#     instrumented library into Python with the compiler's ASan runtime preloaded.
+if(BUILD_TESTING)
+  if(EXISTS /usr/bin/python3)
+    set(REB_PYTHON_DEFAULT /usr/bin/python3)
+  else()
+    find_program(REB_PYTHON_DEFAULT NAMES python3)
+  endif()
+  set(REB_PYTHON "${REB_PYTHON_DEFAULT}" CACHE FILEPATH "Python interpreter (with numpy) of the Python tests")
+  set(REB_PY_ENV "REBSIM_LIBRARY=$<TARGET_FILE:rebsim>;REB_CLI=$<TARGET_FILE:rebsim_cli>;REB_DATA_DIR=${REB_DATA_DIR}"
+      "REB_TMP=${CMAKE_BINARY_DIR}/testtmp;PYTHONPATH=${CMAKE_SOURCE_DIR}/python;MPLBACKEND=Agg;PYTHONDONTWRITEBYTECODE=1")
+  if(REB_SANITIZE)
+    execute_process(COMMAND ${CMAKE_C_COMPILER} -print-file-name=libasan.so OUTPUT_VARIABLE REB_LIBASAN
+                    OUTPUT_STRIP_TRAILING_WHITESPACE)
+    # Python's own allocations are not ours: leak checking off, every other finding stops the test
+    list(APPEND REB_PY_ENV "LD_PRELOAD=${REB_LIBASAN}" "ASAN_OPTIONS=detect_leaks=0:abort_on_error=1"
+         "UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1" "REB_SANITIZE=1")
+  endif()
+  if(REB_PYTHON)
+    add_test(NAME python COMMAND ${REB_PYTHON} ${CMAKE_SOURCE_DIR}/python/tests/run.py -q)
+  else()
+    add_test(NAME python COMMAND sh -c "echo 'skipped: no python3 found'; exit 77")
+  endif()
+  set_tests_properties(python PROPERTIES ENVIRONMENT "${REB_PY_ENV}" SKIP_RETURN_CODE 77 TIMEOUT 1800)
 endif()
 
 # --- examples: short programs using the public API; always built

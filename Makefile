@@ -1,12 +1,15 @@
 # rebsim top-level convenience targets. Each one installs missing Debian packages first.
 #   make demo   run the main job on the built-in default: rebsim paper -> out/paper/
 #   make test   build with -Werror and run all tests, then again under ASan + UBSan
+#   make python build, then check that `import rebsim` finds the library (docs/python.md)
 JOBS ?= 2
 BUILD ?= build
 ASAN_BUILD ?= build-asan
 OUT ?= out/paper
+# Debian's python3 (with python3-numpy ...); a python3 first on PATH (pyenv) may lack the modules
+PYTHON ?= $(shell test -x /usr/bin/python3 && echo /usr/bin/python3 || echo python3)
 
-.PHONY: all deps build demo test test-release test-asan bench clean
+.PHONY: all deps build demo test test-release test-asan bench python clean
 
 all: build
 
@@ -34,6 +37,10 @@ test-asan: deps
 		ctest --output-on-failure -j $(JOBS)
 
 test: test-release test-asan
+
+python: build
+	@PYTHONPATH=python $(PYTHON) -c 'import rebsim; print("rebsim " + rebsim.__version__ + " for Python, library " + rebsim.LIBRARY_PATH)'
+	@echo "use it with: PYTHONPATH=python $(PYTHON) -c 'import rebsim'   (or pip install: docs/python.md)"
 
 bench: build
 	cmake --build $(BUILD) --target benchmarks -j $(JOBS)

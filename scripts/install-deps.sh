@@ -1,10 +1,13 @@
 #!/bin/sh
 # Install the Debian packages rebsim needs to build, test and draw, when missing.
 # Used by every top-level make target; safe to run again (it does nothing when all are present).
+# python3-*: the Python package and its tests (numpy, pytest, scipy as an oracle, h5py and pandas for
+# datasets, matplotlib for examples/python, pip + setuptools + venv for `pip install ./python`).
 set -eu
 PKGS="cmake make gcc pkg-config libfftw3-dev libsndfile1-dev libgsl-dev libmatio-dev \
 libplplot-dev plplot-driver-cairo libjansson-dev libcmocka-dev libsamplerate0-dev \
-libmp3lame-dev libhdf5-dev zlib1g-dev hdf5-tools python3 python3-h5py python3-numpy python3-scipy libopenmpi-dev openmpi-bin"
+libmp3lame-dev libhdf5-dev zlib1g-dev hdf5-tools python3 python3-h5py python3-numpy python3-scipy libopenmpi-dev openmpi-bin \
+python3-pytest python3-pandas python3-matplotlib python3-pip python3-setuptools python3-venv"
 missing=""
 for p in $PKGS; do
   if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed"; then

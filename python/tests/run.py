@@ -1,0 +1,27 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Entry point of the Python tests for ctest (tests/CMakeLists: `python3 python/tests/run.py`).
+
+Exits 77 (ctest: skipped) with the reason when this interpreter lacks numpy or pytest (Debian:
+python3-numpy, python3-pytest; scripts/install-deps.sh installs them), else runs pytest on this
+folder and returns its status.
+"""
+import os
+import sys
+
+missing = []
+for mod in ("numpy", "pytest"):
+    try:
+        __import__(mod)
+    except ImportError:
+        missing.append(mod)
+if missing:
+    print(f"skipped: {sys.executable} lacks {', '.join(missing)} (Debian: apt-get install "
+          f"{' '.join('python3-' + m for m in missing)}; or run these tests with /usr/bin/python3)")
+    sys.exit(77)
+
+import pytest  # noqa: E402
+
+here = os.path.dirname(os.path.abspath(__file__))
+args = sys.argv[1:] or ["-q"]
+paths = [] if any(os.path.exists(a.split("::")[0]) for a in args) else [here]  # test files given: only those
+sys.exit(pytest.main([*paths, "-p", "no:cacheprovider", "--rootdir", here, *args]))
