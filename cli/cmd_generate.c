@@ -39,11 +39,11 @@ static void help(void)
            "                          Its input files (pulse, speed, background) must be unchanged:\n"
            "                          their SHA-256 is recorded in meta.json and compared (paths\n"
            "                          as recorded: relative ones from the current folder)\n"
-           "  --block N               streaming block in samples [65536]\n"
+           "  --block N               streaming block in samples, 1 .. 4194304 [65536]\n"
            "  --quiet                 print nothing on success\n"
            "  --plot                  also draw the results as PNG and SVG into DIR (see below)\n");
     printf("signal:\n"
-           "  --fs HZ                 output sampling rate in Hz [%g]\n"
+           "  --fs HZ                 output sampling rate in Hz [%g] (built-in pulse: 1600 .. 1e6 Hz)\n"
            "  --duration S            length in s [%g]\n"
            "base pulse:\n"
            "  --pulse FILE            measured impulse response: any libsndfile format, .f32/.f64 raw\n"
@@ -60,7 +60,7 @@ static void help(void)
            "  --speed KIND            constant, sine, ramp, random or file [sine]\n"
            "  --rpm R | --shaft-hz F  nominal (constant, sine) or mean (random) speed [%g rpm]\n"
            "  --fm-amp HZ             sine: FM amplitude in Hz, the paper's FM_factor [%g]\n"
-           "  --fm-rate HZ            sine: modulation rate in Hz [%g]\n"
+           "  --fm-rate HZ            sine: modulation rate in Hz, <= --fs / 2 [%g]\n"
            "  --fm-phase DEG          sine: modulation phase at t = 0 in degrees [0]\n"
            "  --start-rpm R           ramp: speed before the ramp in rpm [%g]\n"
            "  --end-rpm R             ramp: speed after the ramp in rpm [%g]\n"
@@ -68,7 +68,7 @@ static void help(void)
            "  --ramp-length S         ramp: ramp length in s, 0 = to the end [%g]\n"
            "  --min-rpm R             random: lowest speed in rpm [%g]\n"
            "  --max-rpm R             random: highest speed in rpm [%g]\n"
-           "  --bandwidth HZ          random: highest frequency of the fluctuation in Hz [%g]\n"
+           "  --bandwidth HZ          random: highest frequency of the fluctuation in Hz, <= --fs / 2 [%g]\n"
            "  --speed-seed N          random: seed [%llu]\n"
            "  --speed-file FILE       file: rows of (time s, speed); implies --speed file\n"
            "  --speed-unit U          file: rpm or hz; default from a header naming rpm or hz\n"
@@ -79,7 +79,8 @@ static void help(void)
            sp->ramp_start_s, sp->ramp_s, sp->random_min_hz * 60.0, sp->random_max_hz * 60.0,
            sp->random_bw_hz, (unsigned long long)sp->random_seed);
     printf("fault:\n"
-           "  --order X               characteristic order, impacts per shaft revolution [%g]\n"
+           "  --order X               characteristic order, impacts per shaft revolution [%g];\n"
+           "                          X x the highest shaft speed must be <= --fs / 2 (two samples an impact)\n"
            "  --bearing NAME          catalogue bearing (see 'rebsim bearing --list'), with --fault\n"
            "  --elements N --element-diameter D --pitch-diameter P [--contact-angle DEG]\n"
            "                          bearing geometry (any length unit; angle in degrees [0]), with --fault\n"
@@ -91,17 +92,17 @@ static void help(void)
     printf("model:\n"
            "  --mode M                paper (pulse trimmed to its period) or overlap (full decay) [paper]\n"
            "  --amplitude A           frf (FRF at the shaft speed, 1 at the mean speed), none, power [frf]\n"
-           "  --amp-power K           power: amplitude (f / f_mean)^K [%g]\n"
+           "  --amp-power K           power: amplitude (f / f_mean)^K, -20 <= K <= 20 [%g]\n"
            "  --load-zone D           inner race: load-zone modulation depth by shaft angle, 0..1 [%g]\n"
            "  --cage-mod D            rolling element: modulation depth at cage rate, 0..1 [%g]\n"
            "  --cage-order X          cage order for --cage-mod [FTF of the bearing, else %g]\n"
-           "  --amp-scatter S         relative std of random amplitude scatter [%g]\n"
-           "  --snr DB                add Gaussian noise at this SNR in dB [none]\n"
+           "  --amp-scatter S         relative std of random amplitude scatter, 0 .. 100 [%g]\n"
+           "  --snr DB                add Gaussian noise at this SNR in dB, -200 .. 400 [none]\n"
            "  --noise-seed N          seed of noise and amplitude scatter [%llu]\n"
            "  --background FILE       add a recorded background signal (any readable format,\n"
            "                          resampled to --fs, repeated when shorter)\n"
            "  --background-fs HZ      rate of a headerless or one-column background file\n"
-           "  --background-gain G     gain of the background [%g]\n",
+           "  --background-gain G     gain of the background, |G| <= 1e9 [%g]\n",
            d.amp_power, d.load_zone_depth, d.cage_mod_depth, d.cage_order, d.amp_scatter,
            (unsigned long long)d.noise_seed, d.background_gain);
     printf("figures (--plot), each as .png and .svg (1200 px wide), footer naming the base pulse\n"
@@ -432,6 +433,13 @@ static int gen_plot_draw(gen_plot *g, reb_outset *set, const reb_genjob_params *
     return rc ? -1 : 0;
 }
 
+/* The one line for a run stopped by SIGINT/SIGTERM: nothing was committed. */
+static void interrupted_error(void)
+{
+    cli_error(CMD, "interrupted by %s: nothing written (the temporaries are removed)",
+              cli_signal_name(cli_interrupted()));
+}
+
 /* Stream the job into the output set (and into gp when figures are wanted). Returns 0 or -1
  * (message printed). */
 static int stream(reb_genjob *job, reb_outset *set, gen_plot *gp)
@@ -463,6 +471,10 @@ static int stream(reb_genjob *job, reb_outset *set, gen_plot *gp)
     fprintf(fimp, "index,t_s,start_sample,period_s,shaft_hz,amplitude\n");
     for (;;) {
         size_t n = 0, ni = 0;
+        if (cli_interrupted()) {
+            rc = REB_ECANCELED; /* SIGINT/SIGTERM: stop here, the output set removes the temporaries */
+            break;
+        }
         rc = reb_genjob_next(job, b.signal, b.marker, b.speed, p->block, b.impacts, p->block, &n, &ni);
         if (rc != REB_OK || n == 0) break;
         rc = reb_writer_write(wsig, b.signal, n);
@@ -488,6 +500,7 @@ static int stream(reb_genjob *job, reb_outset *set, gen_plot *gp)
                   "far above --fs %g Hz", p->block, p->cfg.impacts.order, p->cfg.fs_hz);
         return -1;
     }
+    if (rc == REB_ECANCELED) return interrupted_error(), -1;
     if (rc != REB_OK) return cli_lib_error(CMD, "generation", rc), -1;
     return 0;
 }
@@ -513,7 +526,8 @@ static void print_with_options(const char *msg, const reb_genjob_params *p, int 
         {"background_fs_hz", "--background-fs"}, {"bearing", "--bearing"}, {"fault", "--fault"},
         {"elements", "--elements"}, {"element_diameter", "--element-diameter"},
         {"pitch_diameter", "--pitch-diameter"}, {"contact_angle_deg", "--contact-angle"}, {"block", "--block"},
-        {"seed", "--seed"},
+        {"seed", "--seed"}, {"shaft_hz", "--rpm"}, {"start_hz", "--start-rpm"}, {"end_hz", "--end-rpm"},
+        {"random_max_hz", "--max-rpm"}, {"random_min_hz", "--min-rpm"},
     };
     const char *paths[] = {p->pulse_file, p->speed_file, p->background_file};
     char dst[1024];
@@ -595,6 +609,10 @@ static int run(const reb_genjob_params *given, const char *outdir, int quiet, in
     if (!(text = meta_text(job))) goto done;
     rc = reb_outset_add_text(set, "meta.json", text);
     if (rc == REB_OK && plot && gen_plot_draw(&gp, set, p, s) != 0) goto done;
+    if (rc == REB_OK && cli_interrupted()) {
+        interrupted_error();
+        goto done;
+    }
     if (rc == REB_OK) rc = reb_outset_commit(set);
     if (rc != REB_OK) {
         cli_lib_error(CMD, "output", rc);

@@ -181,13 +181,13 @@ static void test_validate_and_bearing(void **state)
     assert_int_equal(reb_genjob_params_set_json(&p, "{\"pulse_start_s\": 0, \"speed_unit\": \"furlong\"}"), REB_OK);
     expect_error(reb_genjob_params_validate(&p), REB_EINVAL, "speed_unit 'furlong'");
     assert_int_equal(reb_genjob_params_set_json(&p, "{\"speed_unit\": null, \"block\": 4194305}"), REB_OK);
-    expect_error(reb_genjob_params_validate(&p), REB_EINVAL, "block must be 1 .. 4194304");
+    expect_error(reb_genjob_params_validate(&p), REB_EINVAL, "block 4194305: must be 1 .. 4194304 samples");
     assert_int_equal(reb_genjob_params_set_json(&p, "{\"block\": 64, \"jitter\": 1}"), REB_OK);
     expect_error(reb_genjob_params_validate(&p), REB_EINVAL, "jitter");
     assert_int_equal(reb_genjob_params_set_json(&p, "{\"jitter\": 0.02}"), REB_OK);
     /* a string meta.json cannot hold (not UTF-8) is refused before anything runs */
     assert_int_equal(reb_genjob_params_set_str(&p.pulse_file, "bad\xff.wav"), REB_OK);
-    expect_error(reb_genjob_params_validate(&p), REB_EINVAL, "parameters.pulse_file: not valid UTF-8");
+    expect_error(reb_genjob_params_validate(&p), REB_EINVAL, "pulse_file 'bad\\xff.wav': not valid UTF-8 (byte 3)");
     size_t len;
     expect_error(reb_genjob_params_json(&p, NULL, 0, &len), REB_EINVAL, "UTF-8");
     assert_int_equal(reb_genjob_params_set_str(&p.pulse_file, NULL), REB_OK);

@@ -19,7 +19,7 @@ Errors raise rebsim.RebsimError subclasses with the library's one-line message (
 """
 from . import errors
 from ._lib import LIBRARY_PATH
-from .errors import (FileError, FormatError, InternalError, InvalidParameterError, LibraryNotFoundError,
+from .errors import (CanceledError, FileError, FormatError, InternalError, InvalidParameterError, LibraryNotFoundError,
                      NoDataError, OutOfMemoryError, RangeError, RebsimError, UnsupportedError)
 from . import bearing, pulse, dataset
 from .generate import Block, Generated, Synth, generate
@@ -30,5 +30,5 @@ __version__ = _lib_version = __import__("rebsim._lib", fromlist=["reb_version"])
 
 __all__ = ["generate", "Synth", "Generated", "Block", "generate_defaults", "read", "SignalData", "pulse",
            "bearing", "dataset", "errors", "RebsimError", "InvalidParameterError", "OutOfMemoryError",
-           "FileError", "FormatError", "RangeError", "NoDataError", "UnsupportedError", "InternalError",
+           "FileError", "FormatError", "RangeError", "NoDataError", "UnsupportedError", "InternalError", "CanceledError",
            "LibraryNotFoundError", "LIBRARY_PATH", "__version__"]

@@ -71,9 +71,14 @@ class InternalError(RebsimError, RuntimeError):
     code, code_name = -8, "EINTERNAL"
 
 
+class CanceledError(RebsimError):
+    """REB_ECANCELED (-9): a long call stopped because its cancel callback asked it to."""
+    code, code_name = -9, "ECANCELED"
+
+
 #: the subclass of each return code
 BY_CODE = {c.code: c for c in (InvalidParameterError, OutOfMemoryError, FileError, FormatError, RangeError,
-                               NoDataError, UnsupportedError, InternalError)}
+                               NoDataError, UnsupportedError, InternalError, CanceledError)}
 
 
 def error_from_code(code, message):

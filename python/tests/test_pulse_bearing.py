@@ -19,7 +19,7 @@ def test_builtin_equals_the_program(run_cli, tmp):
     assert np.asarray(p) is p.x
     assert "SYNTHETIC" in repr(p)
     assert len(rebsim.pulse.builtin(48000)) == 24000
-    with pytest.raises(rebsim.InvalidParameterError, match="fs: .*outside"):
+    with pytest.raises(rebsim.InvalidParameterError, match="fs: .*outside 1600"):
         rebsim.pulse.builtin(100)
 
 

@@ -2,6 +2,7 @@
  * SPDX-License-Identifier: GPL-3.0-or-later */
 #include <assert.h>
 #include <errno.h>
+#include <float.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -12,13 +13,21 @@
 
 #define REB__WS " \t\v\f"
 
-static char *reb__trim(char *s)
+static char *reb__trim_blanks(char *s)
 {
     while (*s && strchr(REB__WS, *s))
         s++;
     size_t n = strlen(s);
     while (n > 0 && strchr(REB__WS, s[n - 1]))
         s[--n] = '\0';
+    return s;
+}
+
+/* A cell: blanks trimmed, then one pair of surrounding double quotes. */
+static char *reb__trim(char *s)
+{
+    s = reb__trim_blanks(s);
+    size_t n = strlen(s);
     /* "name" -> name: CSV writers often quote every field */
     if (n >= 2 && s[0] == '"' && s[n - 1] == '"') {
         s[n - 1] = '\0';
@@ -113,11 +122,14 @@ int reb__table_read_lines(reb_table *out, const char *path, size_t **line_of_row
         char *hash = strchr(s, '#');
         if (hash) *hash = '\0';
         s[strcspn(s, "\r\n")] = '\0';
-        s = reb__trim(s);
+        /* blanks only: quotes belong to the cells ('"t","x"' lost its outer quotes to a whole-line
+         * trim and read as the names t" and "x) */
+        s = reb__trim_blanks(s);
         if (*s == '\0') continue;
         if (!have_first) delim = strchr(s, ';') ? ';' : strchr(s, ',') ? ',' : strchr(s, '\t') ? '\t' : 0;
         rc = reb__split(s, delim, &cells, &n_cells, &cells_cap);
         if (rc) goto done;
+        if (n_cells == 0) continue; /* nothing but blanks between quotes: as a blank line */
         if (!have_first) {
             have_first = 1;
             n_cols = n_cells;
@@ -236,6 +248,9 @@ int reb__uniform_time(const double *t, size_t n, size_t stride, size_t *bad, dou
     }
     const double dt = (t[(n - 1) * stride] - t[0]) / (double)(n - 1);
     *fs_hz = 1.0 / dt;
+    /* a subnormal step (1e-310 s) gives fs = inf, and 0 * inf = NaN sample indices downstream */
+    *bad = n - 1;
+    if (!(dt >= DBL_MIN) || !isfinite(*fs_hz)) return REB__TIME_BAD_STEP;
     for (size_t r = 1; r < n; r++) {
         *bad = r;
         if (fabs((t[r * stride] - t[(r - 1) * stride]) - dt) > 1e-6 * dt) return REB__TIME_NOT_UNIFORM;
@@ -337,6 +352,11 @@ int reb__read_text(const char *path, const reb_read_options *opt, double **x, si
         else if (why == REB__TIME_NOT_INCREASING)
             rc = reb__error(REB_EFORMAT, "%s line %zu: time %.17g is not after the previous %.17g", path,
                             lines[bad], t.data[bad * nc], t.data[(bad - 1) * nc]);
+        else if (why == REB__TIME_BAD_STEP)
+            rc = reb__error(REB_EFORMAT,
+                            "%s line %zu: time step %.3g s is too small to give a sampling rate (1 / step is "
+                            "not a finite number)",
+                            path, lines[bad], (t.data[(nr - 1) * nc] - t.data[0]) / (double)(nr - 1));
         else if (why == REB__TIME_NOT_UNIFORM)
             rc = reb__error(REB_EFORMAT,
                             "%s line %zu: time %.9g s lies %.2f steps off the uniform grid of step %.9g s "

@@ -85,6 +85,17 @@ static int reb__valid_mat_name(const char *s)
     return 1;
 }
 
+/* Why a libsndfile call failed: the system's reason when it was one (the errno just after the
+ * call; libsndfile's own text reads "System error : No space left on device."), else its text. */
+static const char *reb__sf_reason(SNDFILE *sf, int sys_errno, char *buf, size_t len)
+{
+    if (sf_error(sf) == SF_ERR_SYSTEM && sys_errno) return reb__strerror(sys_errno, buf, len);
+    snprintf(buf, len, "%s", sf_strerror(sf));
+    size_t n = strlen(buf);
+    while (n && (buf[n - 1] == '.' || buf[n - 1] == '\n')) buf[--n] = '\0';
+    return buf;
+}
+
 static int reb__fail(reb_writer *w, int rc)
 {
     w->state = REB__W_FAILED;
@@ -323,8 +334,12 @@ int reb_writer_write(reb_writer *w, const double *x, size_t n_frames)
                               isfinite(x[i]) ? ", beyond the float32 range" : "");
     switch (w->fmt) {
     case REB_OUT_WAV:
-        if (sf_writef_double(w->sf, x, (sf_count_t)n_frames) != (sf_count_t)n_frames)
-            return reb__fail(w, reb__error(REB_EIO, "cannot write '%s': %s", w->path, sf_strerror(w->sf)));
+        errno = 0;
+        if (sf_writef_double(w->sf, x, (sf_count_t)n_frames) != (sf_count_t)n_frames) {
+            char eb[128];
+            return reb__fail(w, reb__error(REB_EIO, "cannot write '%s': %s", w->path,
+                                           reb__sf_reason(w->sf, errno, eb, sizeof eb)));
+        }
         break;
     case REB_OUT_F32:
         for (size_t i = 0; i < nv;) {
@@ -411,9 +426,14 @@ static int reb__writer_finish(reb_writer *w)
     if (w->state != REB__W_OPEN) return reb__error(REB_EINVAL, "output '%s': already committed", w->path);
     switch (w->fmt) {
     case REB_OUT_WAV: {
-        int e = sf_close(w->sf);
+        errno = 0;
+        int e = sf_close(w->sf), sys = errno;
         w->sf = NULL;
-        if (e != 0) rc = reb__error(REB_EIO, "cannot finish '%s': %s", w->path, sf_error_number(e));
+        if (e != 0) {
+            char eb[128];
+            rc = reb__error(REB_EIO, "cannot finish '%s': %s", w->path,
+                            e == SF_ERR_SYSTEM && sys ? reb__strerror(sys, eb, sizeof eb) : sf_error_number(e));
+        }
         int rs = reb__fsync_close(w->fd, w->path);
         w->fd = -1;
         if (rc == REB_OK) rc = rs;
@@ -510,6 +530,7 @@ typedef struct {
 struct reb_outset {
     char *dir;
     int created_dir, committed, succeeded;
+    int lock_fd; /* the folder's exclusive lock for the set's life */
     reb__entry *e;
     size_t n, cap;
 };
@@ -535,14 +556,25 @@ int reb_outset_create(reb_outset **out, const char *dir)
         return reb__error(REB_EIO, "output folder '%s' is not writable: %s", dir,
                           reb__strerror(e, eb, sizeof eb));
     }
+    /* one writer per folder: a second run into it is refused, not silently overwritten; under the
+     * lock, temporaries of killed runs (dead owners) are removed */
+    int lock_fd;
+    int rc = reb__dir_lock(dir, 1, &lock_fd);
+    if (rc) {
+        if (created) rmdir(dir);
+        return rc;
+    }
+    reb__tmp_sweep(dir);
     reb_outset *s = reb__calloc_array(1, sizeof *s);
     if (s) s->dir = reb__strdup(dir);
     if (!s || !s->dir) {
         free(s);
+        reb__dir_unlock(lock_fd);
         if (created) rmdir(dir);
         return REB_ENOMEM;
     }
     s->created_dir = created;
+    s->lock_fd = lock_fd;
     *out = s;
     return REB_OK;
 }
@@ -763,6 +795,7 @@ void reb_outset_destroy(reb_outset *s)
         free(x->path);
     }
     if (!s->succeeded && s->created_dir) rmdir(s->dir); /* only succeeds when empty */
+    reb__dir_unlock(s->lock_fd);
     free(s->e);
     free(s->dir);
     free(s);

@@ -456,11 +456,36 @@ static int resolve_order(reb_genjob_params *p)
     return REB_OK;
 }
 
+/* meta.json records the run as JSON, whose strings are UTF-8: a string of other bytes is refused
+ * before anything is done (jansson cannot hold it), with the bad bytes shown as \xNN. */
+static int utf8_strings(const reb_genjob_params *q)
+{
+    for (size_t i = 0; i < NFIELDS; i++) {
+        if (fields[i].type != P_STR) continue;
+        const char *v = *(char *const *)(const void *)((const char *)q + fields[i].offset);
+        size_t at = 0;
+        if (!v || reb_utf8_valid(v, &at)) continue;
+        char shown[400];
+        size_t k = 0;
+        for (const unsigned char *c = (const unsigned char *)v; *c && k + 5 < sizeof shown; c++)
+            k += (size_t)snprintf(shown + k, sizeof shown - k, *c >= 0x20 && *c < 0x7F ? "%c" : "\\x%02x", *c);
+        return reb__error(REB_EINVAL,
+                          "%s '%s': not valid UTF-8 (byte %zu); meta.json records it as JSON text, which must be UTF-8: "
+                          "rename the file, or give it through a link with a UTF-8 name",
+                          fields[i].key, shown, at);
+    }
+    return REB_OK;
+}
+
 /* The checks of reb_genjob_params_validate on q, a copy that may be changed (resolved). */
 static int validate_copy(reb_genjob_params *q)
 {
-    int rc = resolve_order(q);
+    int rc = utf8_strings(q);
     if (rc != REB_OK) return rc;
+    /* from the program's options or a meta.json alike: 2^61 samples overflowed a block allocation */
+    if (q->block < 1 || q->block > REB_GENJOB_BLOCK_MAX)
+        return reb__error(REB_EINVAL, "block %zu: must be 1 .. %zu samples", q->block, REB_GENJOB_BLOCK_MAX);
+    if ((rc = resolve_order(q)) != REB_OK) return rc;
     if (q->speed_unit && reb__strcasecmp(q->speed_unit, "rpm") != 0 && reb__strcasecmp(q->speed_unit, "hz") != 0)
         return reb__error(REB_EINVAL, "speed_unit '%s' is not rpm or hz", q->speed_unit);
     if (!q->pulse_file && (q->pulse_start_s != 0 || q->pulse_length_s != 0 || q->pulse_remove_dc ||
@@ -472,8 +497,6 @@ static int validate_copy(reb_genjob_params *q)
     if (!(q->background_fs_hz >= 0) || !isfinite(q->background_fs_hz))
         return reb__error(REB_EINVAL, "background_fs_hz must be finite and >= 0 (0 = from the file; got %g)",
                           q->background_fs_hz);
-    if (q->block < 1 || q->block > REB_GENJOB_BLOCK_MAX)
-        return reb__error(REB_EINVAL, "block must be 1 .. %zu samples (got %zu)", REB_GENJOB_BLOCK_MAX, q->block);
     if ((int)q->format < REB_OUT_WAV || (int)q->format > REB_OUT_MAT)
         return reb__error(REB_EINVAL, "format: unknown output format %d", (int)q->format);
     if (q->cfg.speed.kind == REB_SPEED_TABLE) {
