@@ -507,8 +507,8 @@ static int stream(reb_genjob *job, reb_outset *set, gen_plot *gp)
 
 /* The library names parameters by their meta.json keys (fs_hz, pulse_file, ...); a user typed
  * options. Print msg with each key, as a whole word, replaced by its option. With all_words 0
- * only the keys that hold an underscore are replaced (messages that quote file contents or
- * library names); the paths the user gave and quoted names are never rewritten. */
+ * only the keys that hold an underscore, and "order", are replaced (messages that quote file
+ * contents or library names); the paths the user gave and quoted names are never rewritten. */
 static void print_with_options(const char *msg, const reb_genjob_params *p, int all_words)
 {
     static const char *const map[][2] = {
@@ -526,7 +526,7 @@ static void print_with_options(const char *msg, const reb_genjob_params *p, int 
         {"background_fs_hz", "--background-fs"}, {"bearing", "--bearing"}, {"fault", "--fault"},
         {"elements", "--elements"}, {"element_diameter", "--element-diameter"},
         {"pitch_diameter", "--pitch-diameter"}, {"contact_angle_deg", "--contact-angle"}, {"block", "--block"},
-        {"seed", "--seed"}, {"shaft_hz", "--rpm"}, {"start_hz", "--start-rpm"}, {"end_hz", "--end-rpm"},
+        {"seed", "--seed"}, {"shaft_hz", "--rpm"}, {"ramp_start_hz", "--start-rpm"}, {"ramp_end_hz", "--end-rpm"},
         {"random_max_hz", "--max-rpm"}, {"random_min_hz", "--min-rpm"},
     };
     const char *paths[] = {p->pulse_file, p->speed_file, p->background_file};
@@ -546,7 +546,8 @@ static void print_with_options(const char *msg, const reb_genjob_params *p, int 
             while (msg[w] == '_' || (msg[w] >= 'a' && msg[w] <= 'z') || (msg[w] >= '0' && msg[w] <= '9')) w++;
         const char *rep = NULL;
         for (size_t i = 0; w && i < sizeof map / sizeof map[0]; i++)
-            if (strlen(map[i][0]) == w && strncmp(msg, map[i][0], w) == 0 && (all_words || strchr(map[i][0], '_')))
+            if (strlen(map[i][0]) == w && strncmp(msg, map[i][0], w) == 0 &&
+                (all_words || strchr(map[i][0], '_') || strcmp(map[i][0], "order") == 0))
                 rep = map[i][1];
         const char *from = rep ? rep : msg;
         size_t len = keep ? keep : w ? w : 1;

@@ -456,6 +456,23 @@ static int resolve_order(reb_genjob_params *p)
     return REB_OK;
 }
 
+/* Every impact interval at least two samples: order x the highest shaft speed <= fs / 2, in terms of
+ * the keys that set that speed (reb_gen_config_validate checks the same bound in the generator's
+ * field names; this message is the one a program maps to its options). rows: what gives a
+ * table's speed ("the speed file", "the speed rows"). */
+static int impact_rate(const reb_genjob_params *q, const reb_speed_config *sp, const char *rows)
+{
+    const double order = q->cfg.impacts.order, fs = q->cfg.fs_hz, fmax = reb_speed_config_max_hz(sp);
+    if (!(isfinite(order) && order > 0 && isfinite(fmax) && fs > 0) || order * fmax <= 0.5 * fs) return REB_OK;
+    static const char *const set_by[] = {"shaft_hz", "shaft_hz + fm_amp_hz", "ramp_start_hz/ramp_end_hz",
+                                         "random_max_hz", NULL};
+    const int k = (int)sp->kind;
+    return reb__error(REB_EINVAL,
+                      "order %g x the highest shaft speed %g rpm (%s) = %g impacts/s is above fs_hz / 2 = %g Hz: "
+                      "every impact interval must span at least two samples",
+                      order, fmax * 60.0, k >= 0 && k < 4 ? set_by[k] : rows, order * fmax, 0.5 * fs);
+}
+
 /* meta.json records the run as JSON, whose strings are UTF-8: a string of other bytes is refused
  * before anything is done (jansson cannot hold it), with the bad bytes shown as \xNN. */
 static int utf8_strings(const reb_genjob_params *q)
@@ -499,6 +516,7 @@ static int validate_copy(reb_genjob_params *q)
                           q->background_fs_hz);
     if ((int)q->format < REB_OUT_WAV || (int)q->format > REB_OUT_MAT)
         return reb__error(REB_EINVAL, "format: unknown output format %d", (int)q->format);
+    if (q->cfg.speed.kind != REB_SPEED_TABLE && (rc = impact_rate(q, &q->cfg.speed, NULL)) != REB_OK) return rc;
     if (q->cfg.speed.kind == REB_SPEED_TABLE) {
         /* the rows are read (or given) by reb_genjob_create, which checks them: check the rest with
          * a constant stand-in */
@@ -784,6 +802,8 @@ int reb_genjob_create(reb_genjob **out, const reb_genjob_params *p, const reb_ge
     j->p.cfg.speed.table_t_s = j->tab_t;
     j->p.cfg.speed.table_hz = j->tab_hz;
     j->p.cfg.speed.table_n = j->tab_n;
+    if (table && (rc = impact_rate(&j->p, &j->p.cfg.speed, in->speed_t_s ? "the speed rows" : "the speed file")) != REB_OK)
+        goto fail;
     if (table && (rc = reb_gen_config_validate(&j->p.cfg)) != REB_OK) {
         reb__error_context(rc, "speed file: ");
         goto fail;
