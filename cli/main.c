@@ -23,6 +23,8 @@ static const command commands[] = {
     {NULL, NULL, NULL, 0},
 };
 
+char **cli_main_argv;
+
 static void usage(FILE *f)
 {
     fprintf(f, "rebsim %s - hybrid model of rolling-element bearing vibration (Jablonski 2022)\n\n"
@@ -46,6 +48,7 @@ int main(int argc, char **argv)
         printf("rebsim %s\n", reb_version());
         return REB_EXIT_OK;
     }
+    cli_main_argv = argv;
     for (const command *c = commands; c->name; c++)
         if (strcmp(argv[1], c->name) == 0) {
             if (c->polls_signals) cli_interrupt_install();
