@@ -25,10 +25,11 @@ from . import bearing, pulse, dataset
 from .generate import Block, Generated, Synth, generate
 from .generate import defaults as generate_defaults
 from .io import SignalData, read
+from .analysis import Analysis, Table, analyze
 
 __version__ = _lib_version = __import__("rebsim._lib", fromlist=["reb_version"]).reb_version().decode()
 
-__all__ = ["generate", "Synth", "Generated", "Block", "generate_defaults", "read", "SignalData", "pulse",
+__all__ = ["analyze", "Analysis", "Table", "generate", "Synth", "Generated", "Block", "generate_defaults", "read", "SignalData", "pulse",
            "bearing", "dataset", "errors", "RebsimError", "InvalidParameterError", "OutOfMemoryError",
            "FileError", "FormatError", "RangeError", "NoDataError", "UnsupportedError", "InternalError", "CanceledError",
            "LibraryNotFoundError", "LIBRARY_PATH", "__version__"]
