@@ -20,6 +20,8 @@ int cmd_analyze(int argc, char **argv);
 int cmd_pulse(int argc, char **argv);
 int cmd_dataset(int argc, char **argv);
 int cmd_paper(int argc, char **argv);
+int cmd_speed(int argc, char **argv);
+int cmd_map(int argc, char **argv);
 
 /* Print "rebsim <cmd>: error: <message>" on one line to stderr. */
 void cli_error(const char *cmd, const char *fmt, ...)
@@ -47,6 +49,26 @@ int cli_interrupted(void);
 int cli_cancel(void *unused);
 const char *cli_signal_name(int sig);
 void cli_interrupt_finish(void);
+
+/* What a folder written by `rebsim generate` holds, read from its meta.json. */
+typedef struct {
+    char signal[4096], marker[4096], speed[4096], impacts[4096]; /* the files' paths */
+    double order;           /* parameters.order, NaN when absent */
+    char fault[16];         /* parameters.fault ("outer", ...), "" when none */
+    int builtin_pulse;      /* the base pulse was the built-in SYNTHETIC one */
+    int file_pulse;         /* generate --pulse FILE: the file as the generator read it */
+    char pulse_path[4096], pulse_sha[65], pulse_variable[256];
+    double pulse_fs, pulse_start, pulse_length;
+    int pulse_dc;
+} cli_folder;
+
+/* Read dir/meta.json into f. 0, or -1 ("DIR: not a generate folder (...)" printed). */
+int cli_folder_load(const char *cmd, const char *dir, cli_folder *f);
+
+/* The usual name of a fault kind's characteristic frequency, for lines on spectra and maps:
+ * "outer" -> "BPFO", "inner" -> "BPFI", "ball" -> "BSF", "ball2" -> "2xBSF", "cage" -> "FTF";
+ * otherwise (also NULL) other. */
+const char *cli_fault_line_name(const char *kind, const char *other);
 
 /* Strict number parsing: the whole string must be a finite number. 0 on success, -1 on error
  * (message printed, naming the option). */

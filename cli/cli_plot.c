@@ -170,6 +170,48 @@ int cli_plot_save(cli_plot *cp, reb_figure *f, const char *name)
     return ok ? 0 : -1;
 }
 
+void cli_panel_map(cli_plot *cp, reb_panel *p, const double *z, size_t nx, size_t ny, double x0, double dx, double y0,
+                   double dy, const char *xlabel, const char *ylabel, const char *title, const char *bar_label)
+{
+    if (*cp->rc) return;
+    cli_plot_labels(cp, p, xlabel, ylabel, title);
+    /* At most one cell per pixel of a 1200-px figure: blocks of cells become their largest value
+     * (a one-cell ridge stays visible, as the line decimation keeps extremes); NaN (an rpm bin
+     * without frames) is left out of a block, and a block of NaN only stays NaN. The result is laid
+     * out as plot.h wants it, rows along y. */
+    const size_t fx = nx > CLI_MAP_MAX_X ? (nx + CLI_MAP_MAX_X - 1) / CLI_MAP_MAX_X : 1;
+    const size_t fy = ny > CLI_MAP_MAX_Y ? (ny + CLI_MAP_MAX_Y - 1) / CLI_MAP_MAX_Y : 1;
+    const size_t mx = (nx + fx - 1) / fx, my = (ny + fy - 1) / fy;
+    double *img = malloc(mx * my * sizeof *img), *xe = malloc((mx + 1) * sizeof *xe), *ye = malloc((my + 1) * sizeof *ye);
+    if (!img || !xe || !ye) {
+        free(img);
+        free(xe);
+        free(ye);
+        cli_plot_oom(cp);
+        return;
+    }
+    for (size_t a = 0; a < mx; a++)
+        for (size_t b = 0; b < my; b++) {
+            double v = NAN;
+            for (size_t i = a * fx; i < (a + 1) * fx && i < nx; i++)
+                for (size_t j = b * fy; j < (b + 1) * fy && j < ny; j++) {
+                    const double u = z[i * ny + j];
+                    if (!isnan(u) && (isnan(v) || u > v)) v = u;
+                }
+            img[b * mx + a] = v;
+        }
+    for (size_t a = 0; a <= mx; a++) xe[a] = x0 - 0.5 * dx + (double)(a < mx ? a * fx : nx) * dx;
+    for (size_t b = 0; b <= my; b++) ye[b] = y0 - 0.5 * dy + (double)(b < my ? b * fy : ny) * dy;
+    reb_image_opts o = reb_image_opts_default();
+    o.zscale = REB_SCALE_DB;
+    o.zlabel = bar_label;
+    cli_plot_ck(cp, reb_panel_add_image(p, img, mx, my, xe, ye, &o), "map");
+    cli_plot_ck(cp, reb_panel_set_legend(p, REB_LEGEND_TOP_LEFT), "legend");
+    free(img);
+    free(xe);
+    free(ye);
+}
+
 /* ---- series ------------------------------------------------------------------------------------- */
 
 reb_series_opts cli_plot_opts(const char *label, int color, reb_series_style style)

@@ -22,6 +22,9 @@ size_t test_dir_count(const char *dir);
 /* n zeroed doubles (caller frees with free()); fails the running test when the allocation fails. */
 double *test_calloc_d(size_t n);
 
+/* Write x[n] as raw little-endian float64 to dir/name (fails the running test on error). */
+void test_write_f64(const char *dir, const char *name, const double *x, size_t n);
+
 /* Run /usr/bin/python3 on the script tests/support/<script> (from the source tree, REB_SRC) with
  * the given argument string (already quoted for the shell). Returns the script's exit status: 0
  * passed, 77 skipped (the script prints why: python3 or a module missing), else failed; 77 too when
@@ -38,6 +41,18 @@ reb_speed_config test_table_config(const double *t, const double *v, size_t n, r
         double a_ = (a), b_ = (b);                                                                 \
         if (!(fabs(a_ - b_) <= (tol)))                                                             \
             fail_msg("%s = %.17g, expected %.17g (tol %g)", #a, a_, b_, (double)(tol));            \
+    } while (0)
+
+/* cfg = good, then stmt, and create(&obj, &cfg) must fail with REB_EINVAL, leave obj NULL and
+ * say why in reb_last_error(). Needs <cmocka.h>, <string.h> and rebsim/error.h. */
+#define assert_config_einval(create, obj, cfg, good, stmt)                                        \
+    do {                                                                                           \
+        (cfg) = (good);                                                                            \
+        stmt;                                                                                      \
+        (obj) = (void *)&(cfg);                                                                    \
+        assert_int_equal(create(&(obj), &(cfg)), REB_EINVAL);                                      \
+        assert_null(obj);                                                                          \
+        assert_true(strlen(reb_last_error()) > 10);                                                \
     } while (0)
 
 #endif
