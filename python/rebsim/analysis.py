@@ -7,6 +7,7 @@ import json
 import math
 import os
 from ctypes import POINTER, Structure, byref, c_char_p, c_double, c_float, c_int, c_size_t, c_uint, c_void_p, cast, sizeof
+from ctypes import pointer as ctypes_pointer
 
 import numpy as np
 
@@ -61,11 +62,33 @@ class PipelineConfig(Structure):  # reb_pipeline_config
                 ("retain", c_int), ("arrays", c_uint), ("progress", c_void_p), ("progress_ctx", c_void_p)]
 
 
+class TacholessConfig(Structure):  # reb_tacholess_config (tacholess.h)
+    _fields_ = [("fs_hz", c_double), ("n", c_size_t), ("order", c_double), ("rpm_lo", c_double),
+                ("rpm_hi", c_double), ("start_rpm", c_double), ("source", c_int), ("hp_hz", c_double),
+                ("bp_hi_hz", c_double), ("lp_hz", c_double), ("filter_order", c_int), ("f_max_hz", c_double),
+                ("harmonics", c_uint), ("window_s", c_double), ("hop_s", c_double), ("n_speeds", c_size_t),
+                ("accel_rpm_s", c_double), ("bandwidth_hz", c_double), ("iterations", c_uint),
+                ("refine_harmonics", c_uint)]
+
+
+class _TacholessReport(Structure):  # reb_tacholess_report
+    _fields_ = [("n_frames", c_size_t), ("window_s", c_double), ("hop_s", c_double), ("fs_analysis_hz", c_double),
+                ("f_max_hz", c_double), ("bandwidth_hz", c_double), ("mean_rpm", c_double), ("min_rpm", c_double),
+                ("max_rpm", c_double), ("ridge_score", c_double), ("frames_at_limit", c_size_t),
+                ("span_lo_s", c_double), ("span_hi_s", c_double)]
+
+
+class _TacholessError(Structure):  # reb_tacholess_error
+    _fields_ = [("rms_pct", c_double), ("max_pct", c_double), ("mean_pct", c_double), ("mean_true_hz", c_double),
+                ("n", c_size_t)]
+
+
 class PipelineInput(Structure):  # reb_pipeline_input
     _fields_ = [("struct_size", c_size_t), ("x", POINTER(c_double)), ("x_f32", POINTER(c_float)), ("n", c_size_t),
                 ("unit", c_char_p), ("marker_times_s", POINTER(c_double)), ("n_marker_times", c_size_t),
                 ("marker_array", POINTER(c_double)), ("marker_order", c_double), ("tacho", POINTER(c_double)),
-                ("speed_hz", POINTER(c_double)), ("rpm", c_double), ("true_speed_hz", POINTER(c_double)),
+                ("speed_hz", POINTER(c_double)), ("rpm", c_double), ("tacholess", POINTER(TacholessConfig)),
+                ("true_speed_hz", POINTER(c_double)),
                 ("impact_times_s", POINTER(c_double)), ("n_impacts", c_size_t), ("pulse", POINTER(c_double)),
                 ("n_pulse", c_size_t), ("release", c_void_p), ("release_ctx", c_void_p)]
 
@@ -107,7 +130,10 @@ class PipelineReport(Structure):  # reb_pipeline_report
                 ("fault_order", c_double), ("mean_shaft_hz", c_double), ("mean_shaft_source", c_char_p),
                 ("rpm", c_double), ("fault_hz", c_double), ("bin_hz", c_double), ("has_welch", c_int),
                 ("welch_segment", c_size_t), ("welch_segments", c_size_t), ("welch_bin_hz", c_double),
-                ("envelope", _EnvelopeReport), ("has_mask", c_int), ("mask_period_s", c_double),
+                ("envelope", _EnvelopeReport), ("has_tacholess", c_int), ("tacholess_order", c_double),
+                ("tacholess", _TacholessReport), ("tacholess_has_error", c_int),
+                ("tacholess_error", _TacholessError), ("tacholess_span_error", _TacholessError),
+                ("has_mask", c_int), ("mask_period_s", c_double),
                 ("mask_resolution_hz", c_double), ("mask_period_source", c_char_p), ("mask_samples", c_size_t),
                 ("mask", _MaskReport), ("n_sets", c_size_t), ("sets", POINTER(_Set)), ("n_transforms", c_size_t),
                 ("transforms", POINTER(_Transform)), ("n_notes", c_size_t), ("notes", POINTER(c_char_p))]
@@ -135,6 +161,8 @@ reb_pipeline_table = _f("reb_pipeline_table", POINTER(_Table), c_void_p, c_size_
 reb_pipeline_summary_json = _f("reb_pipeline_summary_json", c_int, c_void_p, c_char_p, POINTER(c_void_p))
 reb_pipeline_destroy = _f("reb_pipeline_destroy", None, c_void_p)
 reb_free = _f("reb_free", None, c_void_p)
+reb_tacholess_config_default = _f("reb_tacholess_config_default", TacholessConfig, c_double, c_size_t, c_double,
+                                  c_double, c_double)
 
 _WINDOWS = ("none", "hann", "flattop")
 _INTERPS = ("linear", "cspline", "steffen")
@@ -231,6 +259,13 @@ def _report_dict(r):
     d["envelope"]["squared"], d["envelope"]["has_strongest"] = bool(e.squared), bool(e.has_strongest)
     d["envelope"]["lines"] = [_line(e.lines[i]) for i in range(e.n_lines)]
     d["mask"] = {k: getattr(r.mask, k) for k, _ in _MaskReport._fields_}
+    d["has_tacholess"] = bool(r.has_tacholess)
+    if r.has_tacholess:
+        d["tacholess"] = {k: getattr(r.tacholess, k) for k, _ in _TacholessReport._fields_}
+        d["tacholess"]["order"] = r.tacholess_order
+        if r.tacholess_has_error:
+            d["tacholess"]["error"] = {k: getattr(r.tacholess_error, k) for k, _ in _TacholessError._fields_}
+            d["tacholess"]["span_error"] = {k: getattr(r.tacholess_span_error, k) for k, _ in _TacholessError._fields_}
     sets = []
     for i in range(r.n_sets):
         s = r.sets[i]
@@ -304,7 +339,7 @@ _FIELD_NAMES = {"spectrum.window": "window", "spectrum.welch_segment": "welch", 
                 "order.antialias_hz": "antialias", "order.sharpness_band_order": "sharpness_band",
                 "threads": "threads", "fs_hz": "fs", "input.marker_order": "marker_order", "input.rpm": "rpm",
                 "input.marker_array": "marker_array", "input.marker_times_s": "markers", "input.tacho": "tacho",
-                "input.speed_hz": "speed", "input.n_pulse": "pulse"}
+                "input.speed_hz": "speed", "input.n_pulse": "pulse", "input.tacholess": "speed_from_vibration"}
 
 
 def _raise(rc):
@@ -329,13 +364,47 @@ def _same_length(name, a, n):
     return a
 
 
+def _tacholess_config(fs, n, c, order, bearing, fault, rpm_range, start_rpm, track_order, track, harmonics, window,
+                      hop, speeds, accel, bandwidth, iterations, refine_harmonics):
+    """The tacholess configuration of a run, as `rebsim analyze --speed-from-vibration` makes it: the
+    library's defaults for the order and range, the envelope band of the pipeline's configuration."""
+    if rpm_range is None:
+        raise InvalidParameterError("rpm_range=(LO, HI) is needed: the shaft speeds (rpm) to search")
+    lo, hi = (float(v) for v in rpm_range)
+    if not (lo > 0 and hi > lo):
+        raise InvalidParameterError(f"rpm_range: ({lo:g}, {hi:g}) must be LO, HI in rpm with 0 < LO < HI")
+    q = track_order if track_order is not None else order
+    if q is None and bearing is not None:
+        from .bearing import order as bearing_order
+        q = bearing_order(bearing, fault)
+    if q is None or not float(q) > 0:
+        raise InvalidParameterError("speed_from_vibration: give the order of the tracked component (order, "
+                                    "bearing/fault or track_order)")
+    t = reb_tacholess_config_default(fs, n, float(q), lo, hi)
+    t.order = float(q)
+    if start_rpm is not None:
+        t.start_rpm = float(start_rpm)
+    t.source = _choice("track", track, ("envelope", "direct"))
+    for attr, v, kind in (("harmonics", harmonics, int), ("window_s", window, float), ("hop_s", hop, float),
+                          ("n_speeds", speeds, int), ("accel_rpm_s", accel, float),
+                          ("bandwidth_hz", bandwidth, float), ("iterations", iterations, int),
+                          ("refine_harmonics", refine_harmonics, int)):
+        if v is not None:
+            setattr(t, attr, kind(v))
+    e = c.envelope
+    t.hp_hz, t.bp_hi_hz, t.lp_hz, t.filter_order = e.hp_hz, e.bp_hi_hz, e.lp_hz, e.order
+    return t
+
+
 def analyze(x, fs=None, *, rpm=None, speed=None, speed_unit="hz", markers=None, marker_array=None,
             marker_order=None, tacho=None, order=None, bearing=None, fault=None, impacts=None, true_speed=None,
             pulse=None, hp=None, lp=None, band_hi=None, filter_order=None, squared=None, window=None, welch=None,
             bands=None, mask_floor=None, mask_period=None, harmonics=None, tol=None, spc=None, interp=None,
             map=None, antialias=None, sharpness_band=None, tacho_threshold=None, tacho_hysteresis=None,
             tacho_ppr=None, tacho_falling=False, fft_exact=None, threads=None, arrays=("envelope", "order_signal"),
-            unit=None, variable=None, channel=None):
+            unit=None, variable=None, channel=None, speed_from_vibration=False, rpm_range=None, start_rpm=None,
+            track_order=None, track="envelope", track_harmonics=None, track_window=None, track_hop=None,
+            track_speeds=None, track_accel=None, bandwidth=None, iterations=None, refine_harmonics=None):
     """Analyse a signal as Sec. 3 does (`rebsim analyze`): spectrum and the single-pulse mask,
     envelope (high-pass, envelope, low-pass) and its spectrum with the fault lines, marker sets,
     angular resampling and the envelope order spectra with their sharpness.
@@ -357,6 +426,14 @@ def analyze(x, fs=None, *, rpm=None, speed=None, speed_unit="hz", markers=None, 
       tacho : array                a tacho pulse train (tacho_threshold [(min + max) / 2],
                                    tacho_hysteresis [(max - min) / 10], tacho_ppr [{tacho_ppr}],
                                    tacho_falling)
+      speed_from_vibration : bool  also the speed estimated from the signal itself, no tacho
+                                   (tacholess.h: marker sets vibration_shaft, vibration_bearing;
+                                   tables tacholess/speed, tacholess/ridge): rpm_range=(LO, HI)
+                                   required; start_rpm, track_order [the fault order], track
+                                   ('envelope' or 'direct'), track_harmonics, track_window [s],
+                                   track_hop [s], track_speeds, track_accel [rpm/s], bandwidth
+                                   [Hz], iterations, refine_harmonics as `rebsim analyze
+                                   --speed-from-vibration` (defaults: reb_tacholess_config_default)
     order : float                  characteristic order; or bearing (a catalogue name or a geometry
                                    dict) with fault ('outer', 'inner', 'ball', 'ball2', 'cage')
     impacts : array of s           true impact times (timing errors, the mask's period)
@@ -392,9 +469,12 @@ def analyze(x, fs=None, *, rpm=None, speed=None, speed_unit="hz", markers=None, 
         g = x
         described = {"signal": "rebsim.generate()"}
         x, fs = g.signal, g.fs if fs is None else fs
-        if rpm is None and speed is None:
+        # as `rebsim analyze DIR`: with the speed from the vibration, the true speed is the truth only
+        if rpm is None and speed is None and not speed_from_vibration:
             speed = g.speed
-        if markers is None and marker_array is None and tacho is None:
+        if true_speed is None and speed is None:
+            true_speed = g.speed
+        if markers is None and marker_array is None and tacho is None and not speed_from_vibration:
             marker_array = g.marker
         if impacts is None:
             impacts = g.impacts["t_s"]
@@ -542,6 +622,13 @@ def analyze(x, fs=None, *, rpm=None, speed=None, speed_unit="hz", markers=None, 
     if pulse is not None:
         pa = arr("pulse", pulse.x if isinstance(pulse, Pulse) else pulse)
         inp.pulse, inp.n_pulse = L.dptr(pa), len(pa)
+    if speed_from_vibration:
+        tl = _tacholess_config(float(fs), n, c, order, bearing, fault, rpm_range, start_rpm, track_order, track,
+                               track_harmonics, track_window, track_hop, track_speeds, track_accel, bandwidth,
+                               iterations, refine_harmonics)
+        keep.append(tl)
+        inp.tacholess = ctypes_pointer(tl)
+        described["speed_from_vibration"] = True
 
     p = c_void_p()
     rc = reb_pipeline_create(byref(p), byref(c))

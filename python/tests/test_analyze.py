@@ -53,6 +53,21 @@ def test_generate_folder_equals_the_cli(run_cli, tmp):
     assert_equal_to_cli(a, tmp / "a", ["signal"])
 
 
+def test_speed_from_vibration_equals_the_cli(run_cli, tmp):
+    """The tacholess source (issue 13): marker sets from the speed estimated from the signal itself,
+    the folder's speed the truth only, as the program does it."""
+    run_cli("generate", "-o", tmp / "d", "--format", "csv", "--duration", 2, "--quiet")
+    run_cli("analyze", tmp / "d", "--fs", 25000, "--speed-from-vibration", "--rpm-range", "600,1500", "-o",
+            tmp / "a", "--quiet")
+    a = rebsim.analyze(rebsim.generate(duration=2, format="csv"), speed_from_vibration=True, rpm_range=(600, 1500))
+    assert a.sets == ["vibration_shaft", "vibration_bearing"] and a.summary["speed_from_vibration"] is True
+    assert_equal_to_cli(a, tmp / "a", ["signal"])
+    err = a.report["tacholess"]["error"]
+    assert err["rms_pct"] < 1.0  # within 1 % RMS of the true speed (docs/runup.md)
+    with pytest.raises(rebsim.InvalidParameterError, match="rpm_range=\\(LO, HI\\) is needed"):
+        rebsim.analyze(rebsim.generate(duration=1), speed_from_vibration=True)
+
+
 def test_options_equal_the_cli(run_cli, tmp, data_dir):
     rec = data_dir / "cwru" / "130.mat"
     args = ["--fs", 12000, "--variable", "X130_DE_time", "--rpm", 1796, "--bearing", "6205", "--fault", "outer",
