@@ -1,6 +1,7 @@
 # rebsim top-level convenience targets. Each one installs missing Debian packages first.
 #   make demo   run the main job on the built-in default: rebsim paper -> out/paper/
 #   make test   build with -Werror and run all tests, then again under ASan + UBSan
+#   make python build, then check that `import rebsim` finds the library (docs/python.md)
 #   make fuzz   build the libFuzzer targets of fuzz/ with clang (ASan + UBSan) and their seed corpora
 #   make fuzz-smoke   run every fuzz target for FUZZ_SECONDS (60) seconds, one after the other
 JOBS ?= 2
@@ -9,8 +10,10 @@ ASAN_BUILD ?= build-asan
 FUZZ_BUILD ?= build-fuzz
 FUZZ_SECONDS ?= 60
 OUT ?= out/paper
+# Debian's python3 (with python3-numpy ...); a python3 first on PATH (pyenv) may lack the modules
+PYTHON ?= $(shell test -x /usr/bin/python3 && echo /usr/bin/python3 || echo python3)
 
-.PHONY: all deps build demo test test-release test-asan bench clean fuzz fuzz-smoke
+.PHONY: all deps build demo test test-release test-asan bench python clean fuzz fuzz-smoke
 
 all: build
 
@@ -39,6 +42,9 @@ test-asan: deps
 
 test: test-release test-asan
 
+python: build
+	@PYTHONPATH=python $(PYTHON) -c 'import rebsim; print("rebsim " + rebsim.__version__ + " for Python, library " + rebsim.LIBRARY_PATH)'
+	@echo "use it with: PYTHONPATH=python $(PYTHON) -c 'import rebsim'   (or pip install: docs/python.md)"
 fuzz:
 	@sh scripts/install-deps.sh --fuzz
 	CC=clang-14 cmake -S . -B $(FUZZ_BUILD) -DCMAKE_BUILD_TYPE=RelWithDebInfo -DREB_FUZZ=ON -DBUILD_TESTING=OFF > /dev/null

@@ -11,7 +11,6 @@
 #include <jansson.h>
 
 #include "dataset/dataset_internal.h"
-#include "gen_params.h"
 #include "rebsim/dataset.h"
 #include "rebsim/io.h"
 #include "rebsim/pulse.h"
@@ -346,31 +345,64 @@ static int fuzz_spec(const uint8_t *data, size_t size)
 
 /* `rebsim generate --from meta.json`: the parameters, the bearing order, a written meta.json that
  * must read back, and a short generation (files named in it are not opened). */
+/* A generation job of at most FUZZ_GEN_SAMPLES samples streamed to its end, every sample checked,
+ * and its meta.json made. */
+static void short_job(reb_genjob_params *p)
+{
+    if (p->cfg.duration_s * p->cfg.fs_hz > FUZZ_GEN_SAMPLES) p->cfg.duration_s = FUZZ_GEN_SAMPLES / p->cfg.fs_hz;
+    reb_genjob *j = NULL;
+    if (reb_genjob_params_validate(p) != REB_OK || reb_genjob_create(&j, p, NULL) != REB_OK) return;
+    size_t block = p->block > 4096 ? 4096 : p->block;
+    double *y = malloc(block * sizeof *y), *m = malloc(block * sizeof *m), *v = malloc(block * sizeof *v);
+    reb_impact *imp = malloc(block * sizeof *imp);
+    if (!y || !m || !v || !imp) abort();
+    size_t total = 0;
+    for (;;) {
+        size_t got = 0, ni = 0;
+        if (reb_genjob_next(j, y, m, v, block, imp, block, &got, &ni) != REB_OK || got == 0) break;
+        for (size_t i = 0; i < got; i++)
+            if (!isfinite(y[i]) || !isfinite(m[i]) || !isfinite(v[i]) || v[i] < 0) abort();
+        total += got;
+        if (total > FUZZ_GEN_SAMPLES) abort(); /* the stream holds round(duration * fs) samples */
+    }
+    size_t len = 0;
+    if (total == reb_genjob_length(j) && reb_genjob_meta_json(j, NULL, 0, &len) != REB_ERANGE) abort();
+    free(y);
+    free(m);
+    free(v);
+    free(imp);
+    reb_genjob_destroy(j);
+}
+
 static int fuzz_meta(const uint8_t *data, size_t size)
 {
     json_error_t jerr;
     json_t *meta = json_loadb((const char *)data, size, 0, &jerr);
     if (!meta) return 0;
-    gen_params p;
-    gen_params_init(&p);
-    char err[512];
-    if (gen_params_from_json(&p, meta, err, sizeof err) == 0) {
+    const json_t *params = json_object_get(meta, "parameters");
+    char *text = json_is_object(params) ? json_dumps(params, JSON_COMPACT) : NULL;
+    reb_genjob_params p;
+    reb_genjob_params_init(&p);
+    if (text && reb_genjob_params_set_json(&p, text) == REB_OK) {
         /* what generate writes into meta.json must be what --from accepts */
-        json_t *back = json_object();
-        json_object_set_new(back, "parameters", gen_params_to_json(&p));
-        gen_params q;
-        gen_params_init(&q);
-        if (gen_params_from_json(&q, back, err, sizeof err) != 0) {
-            fprintf(stderr, "meta.json written from parameters does not read back: %s\n", err);
-            abort();
+        size_t len = 0;
+        if (reb_genjob_params_json(&p, NULL, 0, &len) == REB_ERANGE) {
+            char *back = malloc(len + 1);
+            reb_genjob_params q;
+            reb_genjob_params_init(&q);
+            if (!back || reb_genjob_params_json(&p, back, len + 1, &len) != REB_OK) abort();
+            if (reb_genjob_params_set_json(&q, back) != REB_OK) {
+                fprintf(stderr, "meta.json written from parameters does not read back: %s\n", reb_last_error());
+                abort();
+            }
+            reb_genjob_params_free(&q);
+            free(back);
         }
-        gen_params_free(&q);
-        json_decref(back);
-        int files = p.pulse_path || p.background_path || p.cfg.speed.kind == REB_SPEED_TABLE;
-        if (gen_params_resolve_order(&p, err, sizeof err) == 0 && !files && p.block >= 1 && p.block <= GEN_BLOCK_MAX)
-            short_generation(p.cfg, p.block);
+        const int files = p.pulse_file || p.background_file || p.cfg.speed.kind == REB_SPEED_TABLE;
+        if (!files) short_job(&p);
     }
-    gen_params_free(&p);
+    free(text);
+    reb_genjob_params_free(&p);
     json_decref(meta);
     return 0;
 }
@@ -383,7 +415,7 @@ const reb_fuzz_target reb_fuzz_targets[] = {
     {"mat", fuzz_mat, 0, "MATLAB files (structure check, then libmatio)"},
     {"npy", fuzz_npy, 0, "NumPy .npy files"},
     {"spec", fuzz_spec, 1, "dataset specs (reb_dataset_spec_parse), example parameters, example 0"},
-    {"meta", fuzz_meta, 1, "generate --from meta.json (gen_params_from_json), a short generation"},
+    {"meta", fuzz_meta, 1, "generate --from meta.json (reb_genjob_params_set_json), a short generation job"},
     {NULL, NULL, 0, NULL},
 };
 
