@@ -4,6 +4,7 @@ project(rebsim VERSION 0.1.0 LANGUAGES C
 
 include(CTest)
 include(GNUInstallDirs)
+include(CheckCCompilerFlag)
 
 option(REB_WERROR "Treat warnings as errors" OFF)
 option(REB_SANITIZE "Build with AddressSanitizer + UndefinedBehaviorSanitizer" OFF)
@@ -31,8 +32,22 @@ if(REB_WERROR)
   list(APPEND REB_WARNINGS -Werror)
 endif()
 if(REB_SANITIZE)
-  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
-  add_link_options(-fsanitize=address,undefined)
+  # gcc's -fsanitize=undefined leaves out float-cast-overflow ((size_t)NaN, (int)1e300): added, and
+  # every finding stops the program (no recovery), so a test cannot pass over one.
+  add_compile_options(-fsanitize=address,undefined,float-cast-overflow -fno-omit-frame-pointer
+                      -fno-sanitize-recover=all)
+  add_link_options(-fsanitize=address,undefined,float-cast-overflow)
+endif()
+
+option(REB_FUZZ "Build the libFuzzer targets of fuzz/ (clang only; ASan + UBSan; make fuzz)" OFF)
+if(REB_FUZZ)
+  if(NOT CMAKE_C_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "REB_FUZZ needs clang (make fuzz configures CC=clang-14)")
+  endif()
+  # everything instrumented for coverage and checked; -fsanitize=fuzzer only on the fuzz programs
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined,float-cast-overflow -fno-sanitize-recover=all
+                      -fno-omit-frame-pointer -g)
+  add_link_options(-fsanitize=address,undefined,float-cast-overflow)
 endif()
 
 # POSIX interfaces (mkstemp, rename, fsync) are used in io/; declare them explicitly under C11.
@@ -53,6 +68,13 @@ set(REB_DEPS PkgConfig::FFTW3 PkgConfig::SNDFILE PkgConfig::GSL PkgConfig::MATIO
 add_library(rebsim_obj OBJECT ${REB_LIB_SOURCES})
 target_include_directories(rebsim_obj PUBLIC ${CMAKE_SOURCE_DIR}/include PRIVATE ${CMAKE_SOURCE_DIR}/src)
 target_compile_options(rebsim_obj PRIVATE ${REB_WARNINGS})
+# the shared library exports reb_* for callers, not for interposition: calls between its own
+# functions may then be direct and inlined (as in the static library; 30 % of the generation time
+# through Python went to PLT calls without it)
+check_c_compiler_flag(-fno-semantic-interposition REB_HAVE_NO_SEM_INTERPOSITION)
+if(REB_HAVE_NO_SEM_INTERPOSITION)
+  target_compile_options(rebsim_obj PRIVATE -fno-semantic-interposition)
+endif()
 target_link_libraries(rebsim_obj PUBLIC ${REB_DEPS})
 
 add_library(rebsim SHARED $<TARGET_OBJECTS:rebsim_obj>)
@@ -134,6 +156,60 @@ if(BUILD_TESTING)
     add_test(NAME ${name} COMMAND sh ${src} $<TARGET_FILE:rebsim_cli>)
     set_tests_properties(${name} PROPERTIES
       ENVIRONMENT "REB_DATA_DIR=${REB_DATA_DIR};REB_TMP=${CMAKE_BINARY_DIR}/testtmp" SKIP_RETURN_CODE 77)
+  endforeach()
+endif()
+
+# --- Python package: python/rebsim over the shared library (ctypes), tested with pytest through the
+#     same build's librebsim and rebsim program. Debian's /usr/bin/python3 has python3-numpy and the
+#     other modules (scripts/install-deps.sh); a python3 found first on PATH (pyenv, conda) may not,
+#     so it is used only when /usr/bin/python3 does not exist. The sanitizer build loads its
+#     instrumented library into Python with the compiler's ASan runtime preloaded.
+if(BUILD_TESTING)
+  if(EXISTS /usr/bin/python3)
+    set(REB_PYTHON_DEFAULT /usr/bin/python3)
+  else()
+    find_program(REB_PYTHON_DEFAULT NAMES python3)
+  endif()
+  set(REB_PYTHON "${REB_PYTHON_DEFAULT}" CACHE FILEPATH "Python interpreter (with numpy) of the Python tests")
+  set(REB_PY_ENV "REBSIM_LIBRARY=$<TARGET_FILE:rebsim>;REB_CLI=$<TARGET_FILE:rebsim_cli>;REB_DATA_DIR=${REB_DATA_DIR}"
+      "REB_TMP=${CMAKE_BINARY_DIR}/testtmp;PYTHONPATH=${CMAKE_SOURCE_DIR}/python;MPLBACKEND=Agg;PYTHONDONTWRITEBYTECODE=1")
+  if(REB_SANITIZE)
+    execute_process(COMMAND ${CMAKE_C_COMPILER} -print-file-name=libasan.so OUTPUT_VARIABLE REB_LIBASAN
+                    OUTPUT_STRIP_TRAILING_WHITESPACE)
+    # Python's own allocations are not ours: leak checking off, every other finding stops the test
+    list(APPEND REB_PY_ENV "LD_PRELOAD=${REB_LIBASAN}" "ASAN_OPTIONS=detect_leaks=0:abort_on_error=1"
+         "UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1" "REB_SANITIZE=1")
+  endif()
+  if(REB_PYTHON)
+    add_test(NAME python COMMAND ${REB_PYTHON} ${CMAKE_SOURCE_DIR}/python/tests/run.py -q)
+  else()
+    add_test(NAME python COMMAND sh -c "echo 'skipped: no python3 found'; exit 77")
+  endif()
+  set_tests_properties(python PROPERTIES ENVIRONMENT "${REB_PY_ENV}" SKIP_RETURN_CODE 77 TIMEOUT 1800)
+endif()
+
+# --- fuzz targets (fuzz/targets.c): the regression replay in every build (tests/fuzz/<target>/ are
+#     inputs that once crashed or hung a target), the libFuzzer programs with REB_FUZZ (make fuzz)
+set(REB_FUZZ_TARGETS audio raw text speed mat npy spec meta)
+set(REB_FUZZ_COMMON fuzz/targets.c)
+add_executable(fuzz_replay fuzz/replay.c ${REB_FUZZ_COMMON})
+target_include_directories(fuzz_replay PRIVATE ${CMAKE_SOURCE_DIR}/src ${CMAKE_SOURCE_DIR}/cli)
+target_compile_options(fuzz_replay PRIVATE ${REB_WARNINGS})
+target_link_libraries(fuzz_replay PRIVATE rebsim_static)
+if(BUILD_TESTING)
+  add_test(NAME fuzz_regression COMMAND fuzz_replay --all ${CMAKE_SOURCE_DIR}/tests/fuzz)
+  set_tests_properties(fuzz_regression PROPERTIES ENVIRONMENT "TMPDIR=${CMAKE_BINARY_DIR}/testtmp")
+endif()
+if(REB_FUZZ)
+  add_custom_target(fuzzers)
+  foreach(t ${REB_FUZZ_TARGETS})
+    add_executable(fuzz_${t} fuzz/libfuzzer.c ${REB_FUZZ_COMMON})
+    target_include_directories(fuzz_${t} PRIVATE ${CMAKE_SOURCE_DIR}/src ${CMAKE_SOURCE_DIR}/cli)
+    target_compile_options(fuzz_${t} PRIVATE ${REB_WARNINGS})
+    target_compile_definitions(fuzz_${t} PRIVATE REB_FUZZ_TARGET=${t})
+    target_link_options(fuzz_${t} PRIVATE -fsanitize=fuzzer)
+    target_link_libraries(fuzz_${t} PRIVATE rebsim_static)
+    add_dependencies(fuzzers fuzz_${t})
   endforeach()
 endif()
 

@@ -28,9 +28,28 @@ const char *reb__path_ext(const char *path);
 /* Newly allocated copy of s (NULL with REB_ENOMEM message on failure). */
 char *reb__strdup(const char *s);
 
-/* Newly allocated "<dir of path>/.<base>.tmp-XXXXXX" created with mkstemp (mode 0644);
+/* Newly allocated "<dir of path>/.<base>.tmp-<pid>-XXXXXX" created with mkstemp (mode 0644);
  * *fd gets the open descriptor. REB_EIO naming the folder and system error on failure. */
 int reb__tmp_create(const char *path, char **tmp_path, int *fd);
+
+/* An advisory lock (flock, non-blocking) on folder dir for a run: exclusive (one writer: output
+ * sets) or shared (the shards of one dataset). *fd holds it until reb__dir_unlock. REB_EIO "'dir' is
+ * in use by another rebsim run" when another process holds a conflicting lock, or
+ * when dir cannot be opened. On a file system without flock the run goes on unlocked (*fd set). */
+int reb__dir_lock(const char *dir, int exclusive, int *fd);
+void reb__dir_unlock(int fd);
+
+/* 1 when name is a rebsim temporary (".x.tmp-<pid>-XXXXXX", 6 letters or digits) whose owner process
+ * no longer exists (kill(pid, 0) says ESRCH; another user's live process counts as alive). */
+int reb__tmp_owner_dead(const char *name);
+/* Remove the temporaries of dead owners in dir (killed runs: SIGKILL, power loss); call it only
+ * while holding dir's exclusive lock. Returns how many were removed; best effort, cannot fail. */
+size_t reb__tmp_sweep(const char *dir);
+
+/* Write n bytes to path atomically (temporary, fsync, link) only if path does not exist yet: link(2)
+ * never replaces, so of several processes creating it at once exactly one writes it. REB_OK with
+ * *created = 1 (written) or 0 (it existed: nothing written), REB_EIO, REB_ENOMEM. */
+int reb__file_write_new(const char *path, const void *data, size_t n, int *created);
 
 /* write(2) all n bytes (retrying short writes); REB_EIO naming path. */
 int reb__write_all(int fd, const void *data, size_t n, const char *path);
@@ -74,10 +93,11 @@ int reb__read_npy(const char *path, const reb_read_options *opt, double **x, siz
 int reb__read_mat(const char *path, const reb_read_options *opt, double **x, size_t *n, double *fs_hz,
                   size_t *first);
 
-/* Check a time column t[r * stride], r < n (n >= 2): finite, strictly increasing, every step equal to
- * the mean step within 1e-6 relative. Returns REB__TIME_OK with *fs_hz = 1 / mean step, or the
- * failure with *bad = the offending row (for NOT_UNIFORM *fs_hz is still set). */
-enum { REB__TIME_OK = 0, REB__TIME_NOT_FINITE, REB__TIME_NOT_INCREASING, REB__TIME_NOT_UNIFORM };
+/* Check a time column t[r * stride], r < n (n >= 2): finite, strictly increasing, a mean step that is
+ * a normal number with a finite reciprocal (BAD_STEP otherwise: a subnormal step such as 1e-310 s),
+ * every step equal to the mean step within 1e-6 relative. Returns REB__TIME_OK with *fs_hz = 1 / mean
+ * step, or the failure with *bad = the offending row (for NOT_UNIFORM *fs_hz is still set). */
+enum { REB__TIME_OK = 0, REB__TIME_NOT_FINITE, REB__TIME_NOT_INCREASING, REB__TIME_NOT_UNIFORM, REB__TIME_BAD_STEP };
 int reb__uniform_time(const double *t, size_t n, size_t stride, size_t *bad, double *fs_hz);
 
 /* Keep only x[i0 .. i0 + count) of the n samples (in place, shrinking the allocation). */
@@ -91,6 +111,20 @@ int reb__table_read_lines(reb_table *out, const char *path, size_t **line_of_row
  * at path (overwritten). */
 int reb__mat_write(const char *path, const char *name, const double *colmajor, size_t n_rows, size_t n_cols,
                    double fs_hz);
+
+/* The structure of a MATLAB file, checked before libmatio reads it (mat_check.c): every element
+ * inside its parent and the file, compressed elements inflated (streaming) and checked the same
+ * way, array sizes against the bytes that hold them. f is open on the file (rewound on return).
+ * Returns REB_OK with *info filled, REB_EFORMAT (one line: what, which variable, at which byte),
+ * REB_ENODATA (empty file), REB_EIO, REB_ENOMEM. */
+typedef struct {
+    int version;   /* 4, 5, or 73 (HDF5: only its signature is checked) */
+    uint64_t size; /* file size in bytes */
+} reb__mat_file;
+int reb__mat_check(FILE *f, const char *path, reb__mat_file *info);
+/* The most bytes one array of the file may need once converted to doubles: 8 x 1032 (deflate's
+ * limit) x the file size, plus 4 KiB. The reader refuses a variable claiming more. */
+uint64_t reb__mat_alloc_cap(const reb__mat_file *info);
 
 /* Install the matio log handler once (messages go to a thread-local buffer). take_message returns
  * ": <last matio message>" ready to append, or "" if none, and clears it. */

@@ -65,6 +65,8 @@ int reb_file_kind_parse(const char *name, reb_file_kind *kind)
 
 int reb__resolve_fs(const char *path, double file_fs, double opt_fs, double *fs)
 {
+    if (!isfinite(file_fs) || file_fs < 0)
+        return reb__error(REB_EFORMAT, "%s: the file states a sampling rate of %g Hz", path, file_fs);
     if (file_fs > 0 && opt_fs > 0 && fabs(file_fs - opt_fs) > 1e-6 * file_fs)
         return reb__error(REB_EINVAL,
                           "%s: the file is sampled at %.10g Hz but %.10g Hz was given "
@@ -80,6 +82,8 @@ int reb__resolve_fs(const char *path, double file_fs, double opt_fs, double *fs)
 int reb__cut_range(const char *path, const reb_read_options *opt, double fs, size_t total, size_t *i0,
                    size_t *count)
 {
+    if (!(fs > 0) || !isfinite(fs)) /* callers resolve fs first; a NaN here would become a size_t */
+        return reb__error(REB_EINVAL, "%s: sampling rate %g Hz is not finite and > 0", path, fs);
     double a = floor(opt->start_s * fs + 0.5);
     double len = floor(opt->length_s * fs + 0.5);
     double dur = (double)total / fs;
@@ -239,8 +243,16 @@ int reb__read_sndfile(const char *path, const reb_read_options *opt, double **x,
         goto done;
     }
     size_t total = (size_t)info.frames, i0, cnt;
-    rc = reb__region(path, opt, (double)info.samplerate, total, fs_hz, &i0, &cnt, &y);
+    rc = reb__resolve_fs(path, (double)info.samplerate, opt->fs_hz, fs_hz);
+    if (rc == REB_OK) rc = reb__cut_range(path, opt, *fs_hz, total, &i0, &cnt);
     if (rc) goto done;
+    /* The header's frame count is a claim (a FLAC or Ogg stream of a few bytes may announce 2^36
+     * frames): the buffer grows with the frames actually decoded, at most twice what they need. */
+    size_t cap = cnt < 65536 ? cnt : 65536;
+    if (!(y = reb__malloc_array(cap, sizeof *y))) {
+        rc = REB_ENOMEM;
+        goto done;
+    }
     const size_t chunk = 4096;
     buf = reb__malloc_array(chunk, nch * sizeof *buf);
     if (!buf) {
@@ -261,8 +273,18 @@ int reb__read_sndfile(const char *path, const reb_read_options *opt, double **x,
         }
         if (got <= 0) {
             rc = reb__error(REB_EFORMAT, "%s: truncated: only %zu of %zu frames could be read (%s)", path,
-                            i0 + k, total, sf_strerror(sf));
+                            i0 + k, total, sf_error(sf) ? sf_strerror(sf) : "the data end there");
             goto done;
+        }
+        if (k + (size_t)got > cap) {
+            size_t nc = cap > cnt / 2 ? cnt : 2 * cap;
+            double *ny = reb__realloc_array(y, nc, sizeof *y);
+            if (!ny) {
+                rc = REB_ENOMEM;
+                goto done;
+            }
+            y = ny;
+            cap = nc;
         }
         for (size_t j = 0; j < (size_t)got; j++)
             y[k + j] = buf[j * nch + opt->channel];
@@ -355,16 +377,29 @@ int reb_signal_read(reb_signal *out, const char *path, const reb_read_options *o
             return rc;
         }
     if (opt.remove_dc) {
-        /* two-pass mean: the first pass can be off by rounding for long signals with large offset */
+        /* two-pass mean: the first pass can be off by rounding for long signals with large offset;
+         * summed at a power-of-two scale so that values near DBL_MAX cannot overflow the sum */
+        double peak = 0;
+        for (size_t i = 0; i < n; i++)
+            peak = fmax(peak, fabs(x[i]));
+        int e2 = 0;
+        if (peak > 0) (void)frexp(peak, &e2); /* ldexp by e2: a factor 2^e2 itself overflows at 1e308 */
         double m = 0, c = 0;
         for (size_t i = 0; i < n; i++)
-            m += x[i];
+            m += ldexp(x[i], -e2);
         m /= (double)n;
         for (size_t i = 0; i < n; i++)
-            c += x[i] - m;
-        m += c / (double)n;
-        for (size_t i = 0; i < n; i++)
+            c += ldexp(x[i], -e2) - m;
+        m = ldexp(m + c / (double)n, e2);
+        for (size_t i = 0; i < n; i++) {
             x[i] -= m;
+            if (!isfinite(x[i])) {
+                rc = reb__error(REB_EFORMAT, "%s: removing the mean %g makes sample %zu overflow", path, m,
+                                first + i);
+                free(x);
+                return rc;
+            }
+        }
     }
     if (opt.resample_to_hz > 0 && opt.resample_to_hz != fs) {
         double *y;
@@ -379,6 +414,22 @@ int reb_signal_read(reb_signal *out, const char *path, const reb_read_options *o
     out->x = x;
     out->n = n;
     out->fs_hz = fs;
+    return REB_OK;
+}
+
+int reb_signal_check_mono(const char *path, const reb_read_options *opt_in)
+{
+    assert(path);
+    const reb_read_options opt = opt_in ? *opt_in : reb_read_options_default();
+    const reb_file_kind kind = opt.kind == REB_FILE_AUTO ? reb_file_kind_from_path(path) : opt.kind;
+    if (kind != REB_FILE_SNDFILE && kind != REB_FILE_AUTO) return REB_OK;
+    SF_INFO info;
+    memset(&info, 0, sizeof info);
+    SNDFILE *sf = sf_open(path, SFM_READ, &info);
+    if (!sf) return REB_OK; /* not audio: reb_signal_read says what it is */
+    sf_close(sf);
+    if (info.channels > 1)
+        return reb__error(REB_EINVAL, "%s has %d channels: choose one (0-based: 0 = first)", path, info.channels);
     return REB_OK;
 }
 
