@@ -7,6 +7,7 @@
 #include <stdint.h>
 
 #include "rebsim/io.h"
+#include "rebsim/pulse.h"
 #include "rebsim/results.h"
 
 #define REB_CLI_PI 3.14159265358979323846
@@ -21,20 +22,60 @@ int cmd_pulse(int argc, char **argv);
 int cmd_dataset(int argc, char **argv);
 int cmd_paper(int argc, char **argv);
 
+/* ---- library messages name configuration fields; the user typed options ----
+ * The library names what a message is about by the configuration field or parameter key that sets
+ * it ("envelope.hp_hz: ...", "(set hold_ends)", "choose one with reb_read_options.variable"); it
+ * never names a program's option. Each command states once which option sets which field
+ * (cli_set_names), and every library message it prints (cli_lib_error, cli_pipeline_error,
+ * cli_error_named) names the option instead. */
+typedef struct {
+    const char *field;  /* as the library writes it: an identifier, dotted for nested fields */
+    const char *option; /* what replaces it ("--hp") */
+    int any_word;       /* 1: a single-word field (no '_' or '.') is replaced wherever it is a whole
+                           word; 0: only with cli_names.all_words (words such as "order" or
+                           "channel" are also plain English) */
+} cli_field;
+
+typedef struct {
+    const cli_field *fields;
+    size_t n_fields;
+    int all_words;        /* 1: every field is replaced wherever it is a whole word */
+    const char *keep[4];  /* text kept as it is wherever it appears (the paths the user gave) */
+} cli_names;
+
+/* The command's names (borrowed; NULL = none): from now on every library message printed names
+ * the options. Called once, after parsing, by a command. */
+void cli_set_names(const cli_names *names);
+/* msg with every field of names (NULL: the command's) replaced by its option, into dst[cap]: a field
+ * matches a whole identifier (letters, digits, '_', and '.' between them) outside a quoted '...'
+ * and outside the keep texts; fields with '_' or '.' anywhere, single words as any_word/all_words say. */
+void cli_name_options(const char *msg, const cli_names *names, char *dst, size_t cap);
+/* cli_error of msg after cli_name_options (NULL names: the command's). */
+void cli_error_named(const char *cmd, const char *msg, const cli_names *names);
+
 /* Print "rebsim <cmd>: error: <message>" on one line to stderr. */
 void cli_error(const char *cmd, const char *fmt, ...)
 #if defined(__GNUC__)
     __attribute__((format(printf, 2, 3)))
 #endif
     ;
-/* Print the library's last error for a failed call: "rebsim <cmd>: error: <what>: <detail>". */
+/* Print the library's last error for a failed call: "rebsim <cmd>: error: <what>: <detail>", the
+ * detail naming the command's options (cli_set_names). Returns REB_EXIT_FAIL. */
 int cli_lib_error(const char *cmd, const char *what, int code);
 
-/* An audio file read without --channel must have one channel: with several, the first would be
- * taken silently (a DE/FE recording analysed on the wrong sensor). path was just read with o
- * (channel 0); reb_signal_check_mono finds out. 0 when mono or not audio, else -1 (printed,
- * naming --channel). */
-int cli_check_mono(const char *cmd, const char *path, const reb_read_options *o);
+/* Read a signal file (reb_signal_read_channels with o) for cmd. A file of several channels (audio
+ * channels, text value columns, .npy rows after a time row, .mat matrix columns) is refused unless
+ * channel_given (the user chose one with --channel; a text column named with --variable is a choice
+ * made): channel 0 would be taken silently (the force row of an impact test, the fan end of a
+ * drive-end recording). what: the message's context ("signal"). 0, or -1 after printing one line
+ * naming the option (out is then empty). */
+int cli_read_signal(const char *cmd, const char *what, const char *path, const reb_read_options *o, int channel_given,
+                    reb_signal *out);
+
+/* The warnings of a pulse selection (REB_PULSE_WARN_*, pulse.h) as sentences, one per flag set, into
+ * text[k] (at most CLI_PULSE_WARNINGS_MAX); fs_hz: the recording's rate. Returns how many. */
+#define CLI_PULSE_WARNINGS_MAX 2
+size_t cli_pulse_warnings(const reb_pulse_selection *s, double fs_hz, char text[][400]);
 
 /* SIGINT and SIGTERM for commands that poll for them (generate, dataset): the handler only records
  * the signal, so that the command stops at the next block or chunk and unwinds normally (its output
@@ -99,9 +140,9 @@ int cli_results_emit(void *ctx, const reb_results_table *t);
  * reb_results_attr_*, REB_EINVAL for text that is not JSON. */
 int cli_results_summary_attrs(reb_results *res, const char *summary_json);
 
-/* Print the library's last error; a message opening with a configuration field named in
- * fields[i][0] ("envelope.hp_hz: ...") names the option fields[i][1] instead ("--hp: ..."), any
- * other is prefixed by what. Returns REB_EXIT_FAIL. */
-int cli_pipeline_error(const char *cmd, const char *what, int code, const char *const (*fields)[2], size_t n_fields);
+/* Print the library's last error naming the command's options (cli_set_names); a message that
+ * opens with a configuration field ("envelope.hp_hz: ...", now "--hp: ...") is printed as it is,
+ * any other is prefixed by what. Returns REB_EXIT_FAIL. */
+int cli_pipeline_error(const char *cmd, const char *what, int code);
 
 #endif

@@ -543,7 +543,7 @@ void cli_panel_order_spectrum(cli_plot *cp, reb_panel *p, const double *amp, siz
 
 reb_figure *cli_fig_hits(cli_plot *cp, const char *title, const char *what, const double *x, size_t n, double fs_hz,
                          const reb_hit *hits, size_t nh, size_t chosen, const double *cut, size_t n_cut,
-                         const char *cut_label, const char *ylabel)
+                         double cut_start_s, const char *cut_label, const char *ylabel)
 {
     reb_figure *f = cli_plot_figure(cp, 2, 950, title);
     if (!f) return NULL;
@@ -553,22 +553,26 @@ reb_figure *cli_fig_hits(cli_plot *cp, const char *title, const char *what, cons
     cli_plot_text(safe, sizeof safe, what);
     cli_plot_line(cp, p, 0.0, 1.0 / fs_hz, x, n, "recording", 0);
     note[0] = '\0';
+    /* Each onset is a line labelled with the hit's number only: a label is written down the line
+     * from the top, and the axis is raised to keep it clear of the data, so a long label over a
+     * hit's peak (the first hit of a record starts at its first samples) would double the axis.
+     * The title says what each number is; the chosen hit is green, saturated ones red. */
     for (size_t k = 0; k < nh; k++) {
-        char lab[96];
-        snprintf(lab, sizeof lab, "hit %zu%s", k + 1,
-                 hits[k].saturated ? " (saturated)" : k == chosen ? " (chosen)" : "");
-        cli_plot_ck(cp, reb_panel_add_vline(p, hits[k].onset_s, lab, k == chosen ? 2 : 3), "line");
+        char lab[32];
+        snprintf(lab, sizeof lab, "%zu", k + 1);
+        cli_plot_ck(cp, reb_panel_add_vline(p, hits[k].onset_s, lab, k == chosen ? 2 : hits[k].saturated ? 3 : 7), "line");
         if (len + 64 < sizeof note)
-            len += (size_t)snprintf(note + len, sizeof note - len, "%s%zu: %.0f %%%s", k ? ", " : "range used by hit ",
-                                    k + 1, 100.0 * hits[k].fraction, hits[k].saturated ? " (saturated)" : "");
+            len += (size_t)snprintf(note + len, sizeof note - len, "%s%zu: %.0f %%%s", k ? ", " : "range used: ",
+                                    k + 1, 100.0 * hits[k].fraction,
+                                    hits[k].saturated ? " (saturated)" : k == chosen ? " (chosen)" : "");
     }
     if (len + 8 < sizeof note) snprintf(note + len, sizeof note - len, " - %s", safe);
     cli_plot_labels(cp, p, "Time [s]", ylabel, nh ? note : safe);
     cli_plot_ck(cp, reb_panel_set_legend(p, REB_LEGEND_NONE), "legend");
     p = reb_figure_panel(f, 1);
     char sub[160];
-    snprintf(sub, sizeof sub, "chosen hit %zu, cut from %.4f s (%.3f s long)", chosen + 1, hits[chosen].onset_s,
-             (double)n_cut / fs_hz);
+    snprintf(sub, sizeof sub, "chosen hit %zu (onset %.4f s), cut from %.4f s (%.3f s long)", chosen + 1,
+             hits[chosen].onset_s, cut_start_s, (double)n_cut / fs_hz);
     cli_plot_labels(cp, p, "Time from the start of the cut [s]", ylabel, sub);
     cli_plot_line(cp, p, 0.0, 1.0 / fs_hz, cut, n_cut, cut_label, 2);
     return f;

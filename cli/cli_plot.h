@@ -134,10 +134,11 @@ void cli_panel_order_spectrum(cli_plot *cp, reb_panel *p, const double *amp, siz
                               double fault_order, size_t n_harm, const char *fault_name, double xmax,
                               const char *title, int color, const char *ylabel);
 /* Hits of a recording x[n] with the chosen one and the saturated ones marked (top) and the chosen
- * hit cut[n_cut] with the legend cut_label (bottom) (Fig. 3). what: title of the top panel (escaped here). */
+ * hit cut[n_cut], cut from cut_start_s in the recording, with the legend cut_label (bottom) (Fig. 3).
+ * what: title of the top panel (escaped here). */
 reb_figure *cli_fig_hits(cli_plot *cp, const char *title, const char *what, const double *x, size_t n, double fs_hz,
                          const reb_hit *hits, size_t nh, size_t chosen, const double *cut, size_t n_cut,
-                         const char *cut_label, const char *ylabel);
+                         double cut_start_s, const char *cut_label, const char *ylabel);
 /* The ADC's range +/- full_scale (sample units) as dashed lines over the recording of a
  * cli_fig_hits figure, so a saturated hit is seen to reach it; nothing when full_scale <= 0. */
 void cli_hits_full_scale(cli_plot *cp, reb_figure *f, double full_scale);

@@ -70,18 +70,15 @@ int cli_results_summary_attrs(reb_results *res, const char *summary_json)
     return rc;
 }
 
-int cli_pipeline_error(const char *cmd, const char *what, int code, const char *const (*fields)[2], size_t n_fields)
+int cli_pipeline_error(const char *cmd, const char *what, int code)
 {
     const char *msg = reb_last_error();
     if (!msg[0]) msg = reb_strerror(code);
-    /* a field of the configuration opens the message ("envelope.hp_hz: ..."): name the option */
-    for (size_t i = 0; i < n_fields; i++) {
-        size_t l = strlen(fields[i][0]);
-        if (strncmp(msg, fields[i][0], l) == 0 && msg[l] == ':') {
-            cli_error(cmd, "%s%s", fields[i][1], msg + l);
-            return REB_EXIT_FAIL;
-        }
-    }
-    cli_error(cmd, "%s: %s", what, msg);
+    char named[1024];
+    cli_name_options(msg, NULL, named, sizeof named);
+    /* a field of the configuration opened the message ("envelope.hp_hz: ..."): it now opens with
+     * the option, which says what it is about */
+    if (named[0] == '-' && named[1] == '-') cli_error(cmd, "%s", named);
+    else cli_error(cmd, "%s: %s", what, named);
     return REB_EXIT_FAIL;
 }

@@ -23,10 +23,67 @@ void cli_error(const char *cmd, const char *fmt, ...)
     fputc('\n', stderr);
 }
 
+static const cli_names *cli_names_current = NULL;
+
+void cli_set_names(const cli_names *names) { cli_names_current = names; }
+
+static int cli_ident_char(char c)
+{
+    return c == '_' || (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9');
+}
+
+/* Length of the identifier at s: identifier characters, with a '.' only between two of them
+ * ("envelope.hp_hz", but not the full stop of "set hold_ends."). */
+static size_t cli_ident_len(const char *s)
+{
+    size_t w = 0;
+    while (cli_ident_char(s[w]) || (s[w] == '.' && w > 0 && cli_ident_char(s[w + 1]))) w++;
+    return w;
+}
+
+void cli_name_options(const char *msg, const cli_names *names, char *dst, size_t cap)
+{
+    if (!names) names = cli_names_current;
+    size_t k = 0;
+    /* whole identifiers are consumed at once, so a field never matches inside a longer one */
+    while (*msg && k + 1 < cap) {
+        size_t keep = 0;
+        for (size_t i = 0; names && i < sizeof names->keep / sizeof names->keep[0]; i++) {
+            const char *t = names->keep[i];
+            if (t && t[0] && strncmp(msg, t, strlen(t)) == 0 && strlen(t) > keep) keep = strlen(t);
+        }
+        if (!keep && *msg == '\'') { /* a quoted name ('nosuch', 'rebsim bearing --list') stays as it is */
+            const char *q = strchr(msg + 1, '\'');
+            if (q) keep = (size_t)(q - msg) + 1;
+        }
+        const size_t w = keep ? 0 : cli_ident_len(msg);
+        const char *rep = NULL;
+        for (size_t i = 0; w && names && i < names->n_fields; i++) {
+            const cli_field *f = &names->fields[i];
+            if (strlen(f->field) != w || strncmp(msg, f->field, w) != 0) continue;
+            if (names->all_words || f->any_word || strpbrk(f->field, "_.")) rep = f->option;
+        }
+        const char *from = rep ? rep : msg;
+        const size_t len = keep ? keep : w ? w : 1, out = rep ? strlen(rep) : len;
+        for (size_t i = 0; i < out && k + 1 < cap; i++) dst[k++] = from[i];
+        msg += len;
+    }
+    if (cap) dst[k < cap ? k : cap - 1] = '\0';
+}
+
+void cli_error_named(const char *cmd, const char *msg, const cli_names *names)
+{
+    char named[1024];
+    cli_name_options(msg, names, named, sizeof named);
+    cli_error(cmd, "%s", named);
+}
+
 int cli_lib_error(const char *cmd, const char *what, int code)
 {
     const char *detail = reb_last_error();
-    cli_error(cmd, "%s: %s", what, detail[0] ? detail : reb_strerror(code));
+    char named[1024];
+    cli_name_options(detail[0] ? detail : reb_strerror(code), NULL, named, sizeof named);
+    cli_error(cmd, "%s: %s", what, named);
     return REB_EXIT_FAIL;
 }
 
@@ -80,11 +137,36 @@ void cli_interrupt_finish(void)
     raise(sig);
 }
 
-int cli_check_mono(const char *cmd, const char *path, const reb_read_options *read_options)
+int cli_read_signal(const char *cmd, const char *what, const char *path, const reb_read_options *o, int channel_given,
+                    reb_signal *out)
 {
-    if (reb_signal_check_mono(path, read_options) == REB_OK) return 0;
-    cli_error(cmd, "%s has several channels: choose one with --channel N (0-based: 0 = first)", path);
-    return -1;
+    size_t nch = 1;
+    int rc = reb_signal_read_channels(out, path, o, &nch);
+    if (rc != REB_OK) return cli_lib_error(cmd, what, rc), -1;
+    if (!channel_given && nch > 1) {
+        reb_signal_free(out);
+        cli_error(cmd, "%s: %s holds %zu channels: choose one with --channel N (0-based: 0 = first)", what, path, nch);
+        return -1;
+    }
+    return 0;
+}
+
+size_t cli_pulse_warnings(const reb_pulse_selection *s, double fs_hz, char text[][400])
+{
+    size_t k = 0;
+    const reb_hit *h = &s->hits[s->chosen];
+    if (s->warnings & REB_PULSE_WARN_LOW_RANGE)
+        snprintf(text[k++], 400,
+                 "the chosen hit %zu uses %.1f %% of the range (%s): a weak hit, or no hit at all (a wrong channel, "
+                 "the sensor's tail?); the paper's hit covers over 90 %%",
+                 s->chosen + 1, 100.0 * h->fraction, s->full_scale > 0.0 ? "the ADC's full scale" : "the largest |x| of the recording");
+    if (s->warnings & REB_PULSE_WARN_NOT_DECAYED)
+        snprintf(text[k++], 400,
+                 "the chosen hit %zu has not decayed (60 dB below its maximum, or to twice the noise floor) by %s at "
+                 "%.4f s: the pulse is cut there (%.4f s long) and its spectrum holds the truncation",
+                 s->chosen + 1, s->chosen + 1 < s->n_hits ? "the next hit" : "the end of the recording",
+                 (double)h->end / fs_hz, (double)s->n_pulse / fs_hz);
+    return k;
 }
 
 int cli_parse_double(const char *cmd, const char *opt, const char *s, double *out)

@@ -47,17 +47,20 @@ static const cli_opt opts[] = {
     {"fft-exact", 0, O_FFT_EXACT}, {NULL, 0, 0},
 };
 
-/* The pipeline's configuration fields and the options that set them (messages name the option). */
-static const char *const fields[][2] = {
-    {"spectrum.window", "--window"}, {"spectrum.welch_segment", "--welch"}, {"mask.bands", "--bands"},
-    {"mask.floor_db", "--mask-floor"}, {"envelope.hp_hz", "--hp"}, {"envelope.bp_hi_hz", "--band-hi"},
-    {"envelope.lp_hz", "--lp"}, {"envelope.order", "--filter-order"}, {"envelope.lp_order", "--filter-order"},
-    {"fault.order", "--order"}, {"fault.bearing", "--bearing"}, {"fault.harmonics", "--harmonics"},
-    {"fault.tol_rel", "--tol"}, {"tacho.threshold", "--tacho-threshold"}, {"tacho.hysteresis", "--tacho-hysteresis"},
-    {"tacho.pulses_per_rev", "--tacho-ppr"}, {"order.samples_per_cycle", "--spc"},
-    {"order.antialias_hz", "--antialias"}, {"threads", "--threads"}, {"fs_hz", "--fs"},
-    {"input.marker_order", "--marker-order"}, {"input.rpm", "--rpm"}, {"input.marker_array", "--markers"},
-    {"input.tacho", "--tacho"}, {"input.speed_hz", "--speed"},
+/* The pipeline's configuration fields, the read options, and the options that set them (every
+ * library message names the option: cli_set_names). */
+static const cli_field fields[] = {
+    {"spectrum.window", "--window", 0}, {"spectrum.welch_segment", "--welch", 0}, {"mask.bands", "--bands", 0},
+    {"mask.floor_db", "--mask-floor", 0}, {"envelope.hp_hz", "--hp", 0}, {"envelope.bp_hi_hz", "--band-hi", 0},
+    {"envelope.lp_hz", "--lp", 0}, {"envelope.order", "--filter-order", 0}, {"envelope.lp_order", "--filter-order", 0},
+    {"fault.order", "--order", 0}, {"fault.bearing", "--bearing", 0}, {"fault.harmonics", "--harmonics", 0},
+    {"fault.tol_rel", "--tol", 0}, {"tacho.threshold", "--tacho-threshold", 0},
+    {"tacho.hysteresis", "--tacho-hysteresis", 0}, {"tacho.pulses_per_rev", "--tacho-ppr", 0},
+    {"order.samples_per_cycle", "--spc", 0}, {"order.antialias_hz", "--antialias", 0}, {"threads", "--threads", 1},
+    {"fs_hz", "--fs", 0}, {"input.marker_order", "--marker-order", 0}, {"input.rpm", "--rpm", 0},
+    {"input.marker_array", "--markers", 0}, {"input.tacho", "--tacho", 0}, {"input.speed_hz", "--speed", 0},
+    {"reb_read_options.fs_hz", "--fs", 0}, {"reb_read_options.variable", "--variable", 0},
+    {"reb_read_options.channel", "--channel", 0},
 };
 
 typedef struct {
@@ -108,7 +111,8 @@ static void help(void)
         "input:\n"
         "  --fs HZ                 sample rate in Hz (needed for .f32/.f64, text without time, .mat)\n"
         "  --variable NAME         .mat variable or text column of the signal [the only one]\n"
-        "  --channel N             audio channel / text column, 0-based [0; required for multi-channel audio]\n"
+        "  --channel N             audio channel / text column / .npy row / .mat column, 0-based [0; required\n"
+        "                          when the file holds several]\n"
         "speed information (at most one of --markers/--tacho/--speed/--rpm, plus the folder's):\n"
         "  --markers F             pre-generated markers: an array file (1.0 at each pulse start, same\n"
         "                          rate and length as SIGNAL) or a CSV with a column t_s (times in s)\n"
@@ -642,11 +646,7 @@ static int run(args *a)
     ro.fs_hz = a->fs_hz;
     ro.variable = a->variable;
     ro.channel = a->channel;
-    if ((rc = reb_signal_read(&sig, sig_path, &ro)) != REB_OK) {
-        cli_lib_error(CMD, "signal", rc);
-        goto done;
-    }
-    if (!a->channel_given && !a->from_folder && cli_check_mono(CMD, sig_path, &ro) != 0) goto done;
+    if (cli_read_signal(CMD, "signal", sig_path, &ro, a->channel_given || a->from_folder, &sig) != 0) goto done;
     const size_t n = sig.n;
     const double fs = sig.fs_hz;
     if (n < 4) {
@@ -759,7 +759,7 @@ static int run(args *a)
     c->arrays = a->brief && !a->plot ? 0u : a->brief ? (unsigned)REB_PIPELINE_ENVELOPE : (unsigned)REB_PIPELINE_ARRAYS_DEFAULT;
     if (!a->quiet && (double)n / fs > 60.0) c->progress = progress;
     if ((rc = reb_pipeline_create(&pl, c)) != REB_OK || (rc = reb_pipeline_run(pl, &in)) != REB_OK) {
-        cli_pipeline_error(CMD, "analysis", rc, fields, sizeof fields / sizeof *fields);
+        cli_pipeline_error(CMD, "analysis", rc);
         goto done;
     }
     const reb_pipeline_report *R = reb_pipeline_report_get(pl);
@@ -812,6 +812,8 @@ int cmd_analyze(int argc, char **argv)
         free(a.bands);
         return r > 0 ? REB_EXIT_OK : REB_EXIT_USAGE;
     }
+    const cli_names names = {fields, sizeof fields / sizeof fields[0], 0, {a.input, a.outdir, a.pulse, a.speed}};
+    cli_set_names(&names);
     int status = run(&a);
     free(a.bands);
     return status;

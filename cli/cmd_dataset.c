@@ -278,7 +278,9 @@ static int write_wavs(const reb_dataset_spec *spec, const char *dir, size_t k, s
 static int run_error(const char *what, int rc)
 {
     if (rc != REB_ECANCELED) return cli_lib_error(CMD, what, rc);
-    cli_error(CMD, "interrupted by %s: %s", cli_signal_name(cli_interrupted()), reb_last_error());
+    char named[1024];
+    cli_name_options(reb_last_error(), NULL, named, sizeof named);
+    cli_error(CMD, "interrupted by %s: %s", cli_signal_name(cli_interrupted()), named);
     return REB_EXIT_FAIL;
 }
 
@@ -322,6 +324,11 @@ int cmd_dataset(int argc, char **argv)
         }
     }
     if (id < 0) return REB_EXIT_USAGE;
+    /* the run's messages name its configuration's fields (dataset.h); the spec's own messages name
+     * the spec's keys, which the user wrote */
+    static const cli_field fields[] = {{"resume", "--resume", 1}, {"threads", "--threads", 0}};
+    const cli_names names = {fields, 2, 0, {out, verify, ps.n_positional ? ps.positional[0] : NULL, NULL}};
+    cli_set_names(&names);
     if (verify) {
         if (ps.n_positional) {
             cli_error(CMD, "--verify takes the output folder only");

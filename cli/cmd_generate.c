@@ -506,56 +506,35 @@ static int stream(reb_genjob *job, reb_outset *set, gen_plot *gp)
 }
 
 /* The library names parameters by their meta.json keys (fs_hz, pulse_file, ...); a user typed
- * options. Print msg with each key, as a whole word, replaced by its option. With all_words 0
- * only the keys that hold an underscore, and "order", are replaced (messages that quote file
- * contents or library names); the paths the user gave and quoted names are never rewritten. */
+ * options (cli_names, cli.h). Validation messages open with a key, so there every key, also a
+ * single word ("jitter", "seed"), is replaced; in the others only the keys that hold an underscore,
+ * and "order". The paths the user gave and quoted names are never rewritten. */
+static const cli_field gen_fields[] = {
+    {"fs_hz", "--fs", 0}, {"duration_s", "--duration", 0}, {"jitter", "--jitter", 0},
+    {"start_phase", "--start-phase", 0}, {"cage_order", "--cage-order", 0}, {"order", "--order", 1},
+    {"fm_amp_hz", "--fm-amp", 0}, {"fm_rate_hz", "--fm-rate", 0}, {"fm_phase_rad", "--fm-phase", 0},
+    {"ramp_start_s", "--ramp-start", 0}, {"ramp_s", "--ramp-length", 0}, {"random_bw_hz", "--bandwidth", 0},
+    {"random_seed", "--speed-seed", 0}, {"amp_power", "--amp-power", 0}, {"amp_scatter", "--amp-scatter", 0},
+    {"snr_db", "--snr", 0}, {"noise_seed", "--noise-seed", 0}, {"background_gain", "--background-gain", 0},
+    {"load_zone_depth", "--load-zone", 0}, {"cage_mod_depth", "--cage-mod", 0}, {"speed_profile", "--speed", 0},
+    {"speed_file", "--speed-file", 0}, {"speed_unit", "--speed-unit", 0}, {"speed_interp", "--interp", 0},
+    {"speed_hold_ends", "--hold-ends", 0}, {"hold_ends", "--hold-ends", 0}, {"pulse_file", "--pulse", 0},
+    {"pulse_fs_hz", "--pulse-fs", 0}, {"pulse_variable", "--pulse-variable", 0},
+    {"pulse_start_s", "--pulse-start", 0}, {"pulse_length_s", "--pulse-length", 0},
+    {"pulse_remove_dc", "--pulse-remove-dc", 0}, {"background_file", "--background", 0},
+    {"background_fs_hz", "--background-fs", 0},
+    {"bearing", "--bearing", 0}, {"fault", "--fault", 0}, {"elements", "--elements", 0},
+    {"element_diameter", "--element-diameter", 0}, {"pitch_diameter", "--pitch-diameter", 0},
+    {"contact_angle_deg", "--contact-angle", 0}, {"block", "--block", 0}, {"seed", "--seed", 0},
+    {"shaft_hz", "--rpm", 0}, {"ramp_start_hz", "--start-rpm", 0}, {"ramp_end_hz", "--end-rpm", 0},
+    {"random_max_hz", "--max-rpm", 0}, {"random_min_hz", "--min-rpm", 0},
+};
+
 static void print_with_options(const char *msg, const reb_genjob_params *p, int all_words)
 {
-    static const char *const map[][2] = {
-        {"fs_hz", "--fs"}, {"duration_s", "--duration"}, {"jitter", "--jitter"}, {"start_phase", "--start-phase"},
-        {"cage_order", "--cage-order"}, {"order", "--order"}, {"fm_amp_hz", "--fm-amp"}, {"fm_rate_hz", "--fm-rate"},
-        {"fm_phase_rad", "--fm-phase"}, {"ramp_start_s", "--ramp-start"}, {"ramp_s", "--ramp-length"},
-        {"random_bw_hz", "--bandwidth"}, {"random_seed", "--speed-seed"}, {"amp_power", "--amp-power"},
-        {"amp_scatter", "--amp-scatter"}, {"snr_db", "--snr"}, {"noise_seed", "--noise-seed"},
-        {"background_gain", "--background-gain"}, {"load_zone_depth", "--load-zone"}, {"cage_mod_depth", "--cage-mod"},
-        {"speed_profile", "--speed"}, {"speed_file", "--speed-file"}, {"speed_unit", "--speed-unit"},
-        {"speed_interp", "--interp"}, {"speed_hold_ends", "--hold-ends"}, {"hold_ends", "--hold-ends"},
-        {"pulse_file", "--pulse"}, {"pulse_fs_hz", "--pulse-fs"}, {"pulse_variable", "--pulse-variable"},
-        {"pulse_start_s", "--pulse-start"}, {"pulse_length_s", "--pulse-length"},
-        {"pulse_remove_dc", "--pulse-remove-dc"}, {"background_file", "--background"},
-        {"background_fs_hz", "--background-fs"}, {"bearing", "--bearing"}, {"fault", "--fault"},
-        {"elements", "--elements"}, {"element_diameter", "--element-diameter"},
-        {"pitch_diameter", "--pitch-diameter"}, {"contact_angle_deg", "--contact-angle"}, {"block", "--block"},
-        {"seed", "--seed"}, {"shaft_hz", "--rpm"}, {"ramp_start_hz", "--start-rpm"}, {"ramp_end_hz", "--end-rpm"},
-        {"random_max_hz", "--max-rpm"}, {"random_min_hz", "--min-rpm"},
-    };
-    const char *paths[] = {p->pulse_file, p->speed_file, p->background_file};
-    char dst[1024];
-    size_t k = 0;
-    while (*msg && k + 1 < sizeof dst) {
-        size_t keep = 0;
-        for (size_t i = 0; i < 3; i++)
-            if (paths[i] && paths[i][0] && strncmp(msg, paths[i], strlen(paths[i])) == 0 && strlen(paths[i]) > keep)
-                keep = strlen(paths[i]);
-        if (!keep && *msg == '\'') { /* a quoted name ('nosuch', 'rebsim bearing --list') stays as it is */
-            const char *q = strchr(msg + 1, '\'');
-            if (q) keep = (size_t)(q - msg) + 1;
-        }
-        size_t w = 0;
-        if (!keep)
-            while (msg[w] == '_' || (msg[w] >= 'a' && msg[w] <= 'z') || (msg[w] >= '0' && msg[w] <= '9')) w++;
-        const char *rep = NULL;
-        for (size_t i = 0; w && i < sizeof map / sizeof map[0]; i++)
-            if (strlen(map[i][0]) == w && strncmp(msg, map[i][0], w) == 0 &&
-                (all_words || strchr(map[i][0], '_') || strcmp(map[i][0], "order") == 0))
-                rep = map[i][1];
-        const char *from = rep ? rep : msg;
-        size_t len = keep ? keep : w ? w : 1;
-        for (size_t i = 0; i < (rep ? strlen(rep) : len) && k + 1 < sizeof dst; i++) dst[k++] = from[i];
-        msg += len;
-    }
-    dst[k] = '\0';
-    cli_error(CMD, "%s", dst);
+    const cli_names names = {gen_fields, sizeof gen_fields / sizeof gen_fields[0], all_words,
+                             {p->pulse_file, p->speed_file, p->background_file, NULL}};
+    cli_error_named(CMD, msg, &names);
 }
 
 /* meta.json of a finished job, newly allocated (NULL: message printed). */

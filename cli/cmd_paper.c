@@ -111,6 +111,9 @@ typedef struct {
     const char *pulse_path;
     const char *recording_path;
     double fs_in_hz;   /* rate of a raw pulse/recording file; 0 = from the file */
+    size_t channel;    /* channel of a multi-channel pulse or recording (--channel) */
+    int channel_given;
+    const char *variable; /* .mat variable or text column (--variable) */
 } params;
 
 /* The report's numbers: the generator's (impacts, speed), the pulse workshop's (hits, decay) and
@@ -147,18 +150,18 @@ typedef struct {
 typedef struct {
     double *pulse;
     size_t n_pulse;
-    /* Fig. 3: the hit recording (measured, or simulated from the built-in pulse), its hits and the
-     * chosen one cut (the base pulse itself when the recording is measured) */
+    /* Fig. 3: the hit recording (measured, at its own rate rec_fs, or simulated from the built-in
+     * pulse), its hits and the chosen one cut by reb_pulse_select, as rebsim pulse select cuts it
+     * (with a measured recording, resampled to the run's rate, the base pulse) */
     double *rec;
     size_t n_rec;
+    double rec_fs;
     double rec_full_scale;
     char rec_what[400];
     int rec_gives_pulse;
-    reb_hit *hits;
-    size_t nh;
-    double *cut;
-    size_t n_cut;
-    /* Fig. 4: the chosen hit in the recording up to the next hit (DC removed), or the pulse */
+    reb_pulse_selection sel;
+    /* Fig. 4: the chosen hit in the recording from the cut's start up to the next hit (DC removed,
+     * at rec_fs), or the pulse (at the run's rate) */
     double *decay_rec;
     size_t decay_rec_n;
     double decay_noise_rms;
@@ -187,6 +190,8 @@ typedef struct {
     /* y-axis labels: "g" for the built-in pulse, the file's own unit otherwise */
     char yl_acc[64], yl_db[64], yl_rms[80], yl_frf[80], yl_env[64], yl_amp[64];
     numbers num;
+    char warn[CLI_PULSE_WARNINGS_MAX][400]; /* the base pulse's warnings (stderr and the report) */
+    size_t n_warn;
 } paper;
 
 /* The three marker sets of the paper, in the order of numbers' arrays. */
@@ -260,32 +265,32 @@ static double *simulated_recording(const double *pulse, size_t n_pulse, double f
     return x;
 }
 
-/* Find and rate the hits of D->rec, choose one and cut it; with rec_gives_pulse the cut is the
- * base pulse and Fig. 4 measures the decay on the hit in the recording. */
-static int compute_hits(paper *P, data *D, double fs)
+/* Find, rate and choose the hits of D->rec (at D->rec_fs) and cut the chosen one: reb_pulse_select
+ * with its defaults, the very procedure of rebsim pulse select (0.5 ms pre-trigger, to the decay, DC
+ * removed). With rec_gives_pulse the cut, resampled to the run's rate fs, is the base pulse (the
+ * same samples as `rebsim pulse select REC -o P.mat` read back by --pulse P.mat) and Fig. 4
+ * measures the decay on the hit in the recording. */
+static int select_hit(paper *P, data *D, double fs)
 {
-    reb_hit_config hc = reb_hit_config_default(fs);
-    hc.full_scale = D->rec_full_scale;
-    reb_recording_stats st;
-    size_t chosen = 0;
-    int rc = reb_hits_find(D->rec, D->n_rec, &hc, &D->hits, &D->nh, &st);
-    if (rc) return fail_lib(P, "finding the hits", rc);
-    if ((rc = reb_hits_choose(D->hits, D->nh, &chosen))) return fail_lib(P, "choosing a hit", rc);
-    P->num.n_hits = D->nh;
-    P->num.chosen_hit = chosen;
+    reb_pulse_select_config sc = reb_pulse_select_config_default(D->rec_fs);
+    sc.hits.full_scale = D->rec_full_scale;
+    int rc = reb_pulse_select(D->rec, D->n_rec, NULL, &sc, &D->sel);
+    if (rc) return fail_lib(P, "selecting the hit", rc);
+    const reb_pulse_selection *s = &D->sel;
+    P->num.n_hits = s->n_hits;
+    P->num.chosen_hit = s->chosen;
     P->num.have_hits = 1;
-    rc = reb_pulse_cut(D->rec, D->n_rec, fs, &D->hits[chosen], st.dc, 0.0, 0.0, &D->cut, &D->n_cut);
-    if (rc) return fail_lib(P, "cutting the chosen hit", rc);
     if (!D->rec_gives_pulse) return 0;
-    if (!(D->pulse = malloc(D->n_cut * sizeof *D->pulse))) return fail_oom(P);
-    memcpy(D->pulse, D->cut, D->n_cut * sizeof *D->pulse);
-    D->n_pulse = D->n_cut;
-    size_t s0 = D->hits[chosen].onset, s1 = chosen + 1 < D->nh ? D->hits[chosen + 1].onset : D->n_rec;
-    D->decay_rec = malloc((s1 - s0) * sizeof *D->decay_rec);
+    if ((rc = reb_resample(s->pulse, s->n_pulse, D->rec_fs, fs, &D->pulse, &D->n_pulse)))
+        return fail_lib(P, "resampling the chosen hit", rc);
+    P->n_warn = cli_pulse_warnings(s, D->rec_fs, P->warn);
+    const size_t s0 = (size_t)llround(s->start_s * D->rec_fs);
+    const size_t s1 = s->chosen + 1 < s->n_hits ? s->hits[s->chosen + 1].onset : D->n_rec;
+    D->decay_rec = s1 > s0 ? malloc((s1 - s0) * sizeof *D->decay_rec) : NULL;
     if (D->decay_rec) { /* without memory, Fig. 4 falls back to the cut pulse */
-        for (size_t i = s0; i < s1; i++) D->decay_rec[i - s0] = D->rec[i] - st.dc;
+        for (size_t i = s0; i < s1; i++) D->decay_rec[i - s0] = D->rec[i] - s->stats.dc;
         D->decay_rec_n = s1 - s0;
-        D->decay_noise_rms = st.noise_rms;
+        D->decay_noise_rms = s->stats.noise_rms;
     }
     return 0;
 }
@@ -294,33 +299,15 @@ static int read_input(paper *P, const params *pa, const char *path, reb_signal *
 {
     reb_read_options ro = reb_read_options_default();
     ro.fs_hz = pa->fs_in_hz;
-    int rc = reb_signal_read(sig, path, &ro);
-    if (!rc && sig->fs_hz != pa->fs_hz) {
-        double *y = NULL;
-        size_t ny = 0;
-        rc = reb_resample(sig->x, sig->n, sig->fs_hz, pa->fs_hz, &y, &ny);
-        if (!rc) {
-            free(sig->x);
-            sig->x = y;
-            sig->n = ny;
-            sig->fs_hz = pa->fs_hz;
-        }
-    }
-    if (rc) {
-        reb_signal_free(sig);
-        /* the library names the generic --fs; this command's option is --fs-in */
-        if (!(pa->fs_in_hz > 0.0) && strstr(reb_last_error(), "give it with --fs")) {
-            cli_error(CMD, "%s: the file does not state its sampling rate: give it with --fs-in HZ", path);
-            P->rc = REB_EXIT_FAIL;
-            return P->rc;
-        }
-        return fail_lib(P, "input file", rc); /* the detail names the path */
-    }
-    return 0;
+    ro.channel = pa->channel;
+    ro.variable = pa->variable;
+    if (cli_read_signal(CMD, "input file", path, &ro, pa->channel_given, sig) != 0) P->rc = REB_EXIT_FAIL;
+    return P->rc;
 }
 
-/* The base pulse: a file (--pulse), the chosen hit of a recording (--recording) or the built-in
- * SYNTHETIC pulse; the hit recording of Fig. 3, measured or simulated with the built-in pulse. */
+/* The base pulse: a file (--pulse, resampled to the run's rate), the chosen hit of a recording
+ * (--recording: cut at the recording's rate, then resampled) or the built-in SYNTHETIC pulse; the
+ * hit recording of Fig. 3, measured or simulated with the built-in pulse. */
 static int compute_pulse(paper *P, const params *pa, data *D)
 {
     char tail[64];
@@ -332,24 +319,31 @@ static int compute_pulse(paper *P, const params *pa, data *D)
         P->synthetic = 0;
         set_units(P, "unit of the file");
         cli_plot_set_footer(&P->plot, 0, pa->pulse_path ? "file" : "chosen hit of", path, tail);
+        char chan[64] = "";
+        if (pa->channel_given) snprintf(chan, sizeof chan, ", channel %zu", pa->channel);
         if (pa->pulse_path) {
-            D->pulse = sig.x;
-            D->n_pulse = sig.n;
-            snprintf(P->provenance, sizeof P->provenance,
-                     "read from the file %s (used as given, resampled to %g Hz where needed)", path, pa->fs_hz);
+            int rc = reb_resample(sig.x, sig.n, sig.fs_hz, pa->fs_hz, &D->pulse, &D->n_pulse);
+            snprintf(P->provenance, sizeof P->provenance, "read from the file %s%s%s%s (%g Hz, used as given%s)", path,
+                     chan, pa->variable ? ", variable " : "", pa->variable ? pa->variable : "", sig.fs_hz,
+                     sig.fs_hz != pa->fs_hz ? ", resampled to the run's rate" : "");
+            reb_signal_free(&sig);
+            if (rc) return fail_lib(P, "resampling the pulse", rc);
             note_missing(P, 3, "the pulse was given directly with --pulse: no hit recording");
             return 0;
         }
         D->rec = sig.x;
         D->n_rec = sig.n;
+        D->rec_fs = sig.fs_hz;
         D->rec_full_scale = 0.0;
         D->rec_gives_pulse = 1;
-        snprintf(D->rec_what, sizeof D->rec_what, "hit recording %.300s", path);
-        if (compute_hits(P, D, pa->fs_hz)) return P->rc;
+        snprintf(D->rec_what, sizeof D->rec_what, "hit recording %.300s%s", path, chan);
+        if (select_hit(P, D, pa->fs_hz)) return P->rc;
         snprintf(P->provenance, sizeof P->provenance,
-                 "measured: hit %zu of %zu chosen from the recording %s, cut from its onset to its decay "
-                 "(resampled to %g Hz where needed)",
-                 P->num.chosen_hit + 1, P->num.n_hits, path, pa->fs_hz);
+                 "measured: hit %zu of %zu chosen from the recording %s%s%s%s (%g Hz), cut by reb_pulse_select as "
+                 "rebsim pulse select cuts it (%g ms before its onset to its decay, DC removed)%s",
+                 P->num.chosen_hit + 1, P->num.n_hits, path, chan, pa->variable ? ", variable " : "",
+                 pa->variable ? pa->variable : "", D->rec_fs, 1e3 * reb_pulse_select_config_default(1.0).pre_trigger_s,
+                 D->rec_fs != pa->fs_hz ? ", then resampled to the run's rate" : "");
         return 0;
     }
     int rc = reb_pulse_builtin(pa->fs_hz, &D->pulse, &D->n_pulse);
@@ -359,9 +353,22 @@ static int compute_pulse(paper *P, const params *pa, data *D)
     snprintf(P->provenance, sizeof P->provenance, "built-in SYNTHETIC pulse - %s", reb_pulse_builtin_label());
     cli_plot_set_footer(&P->plot, 1, NULL, NULL, tail);
     if (!(D->rec = simulated_recording(D->pulse, D->n_pulse, pa->fs_hz, pa->seed, &D->n_rec))) return fail_oom(P);
+    D->rec_fs = pa->fs_hz;
     D->rec_full_scale = REB_PULSE_BUILTIN_FULL_SCALE_G;
-    snprintf(D->rec_what, sizeof D->rec_what, "SIMULATED hit recording (built-in SYNTHETIC pulse)");
-    return compute_hits(P, D, pa->fs_hz);
+    snprintf(D->rec_what, sizeof D->rec_what, "SIMULATED recording (built-in SYNTHETIC pulse)");
+    return select_hit(P, D, pa->fs_hz);
+}
+
+/* base_pulse.mat: the base pulse of the run at the run's rate, every double as used (MATLAB v5,
+ * with fs_hz), so that `rebsim generate --pulse DIR/base_pulse.mat` and any other route can take
+ * the very same samples; the built-in one is named synthetic_pulse. */
+static int write_base_pulse(paper *P, const data *D, double fs)
+{
+    reb_writer *w = NULL;
+    int rc = reb_outset_add_writer(P->set, &w, "base_pulse.mat", REB_OUT_MAT, P->synthetic ? "synthetic_pulse" : "pulse",
+                                   fs, 1);
+    if (!rc) rc = reb_writer_write(w, D->pulse, D->n_pulse);
+    return rc ? fail_lib(P, "base_pulse.mat", rc) : 0;
 }
 
 /* The decay time (Fig. 4) and the spectra of the trimmed pulses (Fig. 6). */
@@ -373,7 +380,7 @@ static int compute_pulse_numbers(paper *P, data *D, double fs)
     size_t n = D->decay_rec ? D->decay_rec_n : D->n_pulse;
     double noise = D->decay_rec ? D->decay_noise_rms : P->synthetic ? 0.001 : 0.0; /* built-in: 1 mg RMS noise */
     D->decay_noise_rms = noise;
-    int rc = reb_pulse_decay_time(x, n, fs, noise, &dc, &P->num.decay_s, &P->num.decayed);
+    int rc = reb_pulse_decay_time(x, n, D->decay_rec ? D->rec_fs : fs, noise, &dc, &P->num.decay_s, &P->num.decayed);
     if (rc) return fail_lib(P, "decay time of the pulse", rc);
     for (size_t k = 0; k < 4; k++) {
         size_t m = (size_t)lround(len_s[k] * fs);
@@ -515,8 +522,7 @@ static void data_free(data *D)
 {
     free(D->pulse);
     free(D->rec);
-    free(D->hits);
-    free(D->cut);
+    reb_pulse_selection_free(&D->sel);
     free(D->decay_rec);
     for (size_t k = 0; k < 4; k++) free(D->trim_amp[k]);
     reb_synth_destroy(D->syn);
@@ -546,11 +552,12 @@ static void save_fig(paper *P, reb_figure *f, int num, const char *name, const c
     sb_printf(&P->figs_html, " (<a href=\"%s\">SVG</a>)</figcaption></figure>\n", svg);
 }
 
-static void fig_hits(paper *P, const data *D, double fs)
+static void fig_hits(paper *P, const data *D)
 {
     if (!D->rec) return;
+    const reb_pulse_selection *s = &D->sel;
     reb_figure *f = cli_fig_hits(&P->plot, "Fig. 3 - Hits of the recording and the chosen one", D->rec_what, D->rec,
-                                 D->n_rec, fs, D->hits, D->nh, P->num.chosen_hit, D->cut, D->n_cut,
+                                 D->n_rec, D->rec_fs, s->hits, s->n_hits, s->chosen, s->pulse, s->n_pulse, s->start_s,
                                  "chosen hit, DC removed", P->yl_acc);
     cli_hits_full_scale(&P->plot, f, D->rec_full_scale);
     char cap[900];
@@ -558,7 +565,7 @@ static void fig_hits(paper *P, const data *D, double fs)
              "%s: %zu hits found (onset where the envelope jumps above the noise floor and the lagged "
              "maximum); hit %zu is chosen as the one covering the largest part of the range without "
              "saturating.%s",
-             D->rec_what, D->nh, P->num.chosen_hit + 1,
+             D->rec_what, s->n_hits, P->num.chosen_hit + 1,
              D->rec_gives_pulse ? " The cut hit is the base pulse of this run."
                                 : " This recording is SIMULATED from the built-in SYNTHETIC pulse (four scaled copies on "
                                   "1 mg noise, clipped at the +/- 55 g ADC range) to show the selection; the base "
@@ -566,15 +573,16 @@ static void fig_hits(paper *P, const data *D, double fs)
     save_fig(P, f, 3, "fig03_hits", cap);
 }
 
-static void fig_decay(paper *P, const data *D, double fs)
+static void fig_decay(paper *P, const data *D, double fs_run)
 {
+    const double fs = D->decay_rec ? D->rec_fs : fs_run;
     reb_decay_config dc = reb_decay_config_default();
     char title[160];
     if (D->decay_rec) {
         /* the pulse is cut at the decay measured in the recording, so the cut alone ends at its
          * threshold: show the hit as the recording has it, against the recording's noise */
         snprintf(title, sizeof title, "Fig. 4 - Decay of the chosen hit (the base pulse is cut at %.3f s)",
-                 (double)D->n_pulse / fs);
+                 (double)D->sel.n_pulse / fs);
     } else {
         snprintf(title, sizeof title, "Fig. 4 - Decay of the base pulse");
     }
@@ -895,6 +903,11 @@ static void write_report(paper *P, const params *pa)
     sb_printf(&md, "Hybrid model of rolling-element bearing vibration (Jablonski, Energies 2022, 15, 4819), "
                    "reference case run end to end by `rebsim paper` (rebsim %s).\n\n", reb_version());
     sb_printf(&md, "**Base pulse: %s**\n\n", P->provenance);
+    if (P->n_warn) {
+        sb_printf(&md, "## WARNING: a poor base pulse\n\n");
+        for (size_t k = 0; k < P->n_warn; k++) sb_printf(&md, "- **%s**\n", P->warn[k]);
+        sb_printf(&md, "\nEvery number below is computed with this pulse.\n\n");
+    }
     sb_printf(&md, "## Key numbers\n\n| quantity | this run | paper |\n|---|---|---|\n");
     sb_printf(&md, "| impacts in %g s | %zu | 82 |\n", pa->duration_s, u->n_impacts);
     sb_printf(&md, "| mean impact period | %.5f s | 0.0123 s |\n", u->mean_period_s);
@@ -954,7 +967,18 @@ static void write_report(paper *P, const params *pa)
                      "figure{margin:2em 0}</style></head><body>\n");
     sb_printf(&html, "<h1>rebsim paper: the case study of Jablonski 2022, reproduced</h1>\n<p><b>Base pulse: ");
     sb_html(&html, P->provenance);
-    sb_printf(&html, "</b></p>\n<h2>Key numbers</h2>\n<table><tr><th>quantity</th><th>this run</th><th>paper</th></tr>\n");
+    sb_printf(&html, "</b></p>\n");
+    if (P->n_warn) {
+        sb_printf(&html, "<div style=\"border:3px solid #c00;padding:0 1em;color:#900\"><h2>WARNING: a poor base "
+                         "pulse</h2><ul>\n");
+        for (size_t k = 0; k < P->n_warn; k++) {
+            sb_printf(&html, "<li><b>");
+            sb_html(&html, P->warn[k]);
+            sb_printf(&html, "</b></li>\n");
+        }
+        sb_printf(&html, "</ul><p>Every number below is computed with this pulse.</p></div>\n");
+    }
+    sb_printf(&html, "<h2>Key numbers</h2>\n<table><tr><th>quantity</th><th>this run</th><th>paper</th></tr>\n");
     sb_printf(&html, "<tr><td>impacts</td><td>%zu</td><td>82</td></tr>\n", u->n_impacts);
     sb_printf(&html, "<tr><td>mean impact period</td><td>%.5f s</td><td>0.0123 s</td></tr>\n", u->mean_period_s);
     sb_printf(&html, "<tr><td>single-pulse mask resolution</td><td>%.1f Hz</td><td>82 Hz</td></tr>\n",
@@ -998,11 +1022,13 @@ static void run(paper *P, const params *pa)
     const double fs = pa->fs_hz;
     data D;
     memset(&D, 0, sizeof D);
-    if (compute_pulse(P, pa, &D) || compute_pulse_numbers(P, &D, fs) || compute_generate(P, pa, &D) ||
+    if (compute_pulse(P, pa, &D)) goto out;
+    for (size_t k = 0; k < P->n_warn; k++) fprintf(stderr, "rebsim %s: warning: base pulse: %s\n", CMD, P->warn[k]);
+    if (write_base_pulse(P, &D, fs) || compute_pulse_numbers(P, &D, fs) || compute_generate(P, pa, &D) ||
         compute_analysis(P, pa, &D))
         goto out;
 
-    fig_hits(P, &D, fs);
+    fig_hits(P, &D);
     fig_decay(P, &D, fs);
     fig_trimmed(P, &D, fs);
     fig_pulse(P, &D, fs);
@@ -1033,27 +1059,42 @@ out:
 
 /* ---- command line --------------------------------------------------------------------------------- */
 
-enum { O_HELP = 1, O_OUTPUT, O_PULSE, O_RECORDING, O_SEED, O_FS_IN };
+enum { O_HELP = 1, O_OUTPUT, O_PULSE, O_RECORDING, O_SEED, O_FS_IN, O_CHANNEL, O_VARIABLE };
 
 static const cli_opt opts[] = {
     {"help", 0, O_HELP},       {"output", 1, O_OUTPUT}, {"pulse", 1, O_PULSE},
     {"recording", 1, O_RECORDING}, {"seed", 1, O_SEED}, {"fs-in", 1, O_FS_IN},
-    {NULL, 0, 0},
+    {"channel", 1, O_CHANNEL}, {"variable", 1, O_VARIABLE}, {NULL, 0, 0},
+};
+
+/* The library's fields and this command's options (cli_set_names). */
+static const cli_field paper_fields[] = {
+    {"reb_read_options.fs_hz", "--fs-in", 0},
+    {"reb_read_options.variable", "--variable", 0},
+    {"reb_read_options.channel", "--channel", 0},
 };
 
 static void help(void)
 {
-    printf("usage: rebsim paper -o DIR [--pulse FILE | --recording FILE] [--fs-in HZ] [--seed N]\n\n"
+    printf("usage: rebsim paper -o DIR [--pulse FILE | --recording FILE] [--fs-in HZ] [--channel N]\n"
+           "                    [--variable NAME] [--seed N]\n\n"
            "Reproduce the case study of Jablonski 2022 (Energies 15, 4819) end to end: 25 kHz, 1 s,\n"
            "1000 rpm with +/- 5.5 Hz sinusoidal FM at 1 Hz, outer-race fault (BPFO 4.88), 2 %% jitter.\n"
            "Writes the paper's figures (figNN_*.png and .svg), report.md and report.html with the key\n"
-           "numbers beside the paper's. All files appear together or not at all.\n\n"
+           "numbers beside the paper's, summary.json (the analysis pipeline's summary) and base_pulse.mat\n"
+           "(the base pulse as used, 25 kHz doubles). All files appear together or not at all.\n\n"
            "options:\n"
            "  -o, --output DIR    output folder (created if missing; its parent must exist; required)\n"
-           "  --pulse FILE        base pulse file (audio, .f32/.f64, .csv, .mat), resampled to 25 kHz;\n"
+           "  --pulse FILE        base pulse file (audio, .f32/.f64, .csv, .mat, .npy), resampled to 25 kHz;\n"
            "                      default: the built-in SYNTHETIC stand-in pulse (not a measurement)\n"
-           "  --recording FILE    hammer-hit recording: the best non-saturated hit becomes the pulse\n"
+           "  --recording FILE    hammer-hit recording: the best non-saturated hit, cut as 'rebsim pulse\n"
+           "                      select' cuts it (at the recording's rate, then resampled to 25 kHz),\n"
+           "                      becomes the pulse; a weak or undecayed hit is a warning (stderr, report)\n"
            "  --fs-in HZ          sampling rate of a raw .f32/.f64 pulse or recording (default: from file)\n"
+           "  --channel N         channel of the pulse or recording, 0-based (audio channel, text value\n"
+           "                      column, .npy row after a time row, .mat matrix column); required when\n"
+           "                      the file holds several (an impact test's .npy: force, response)\n"
+           "  --variable NAME     .mat variable or text column by name (default: the only one)\n"
            "  --seed N            seed of the impact jitter (default 1)\n"
            "  -h, --help          this text\n");
 }
@@ -1083,6 +1124,11 @@ int cmd_paper(int argc, char **argv)
         case O_SEED:
             if (cli_parse_u64(CMD, "seed", p.value, &pa.seed)) return REB_EXIT_USAGE;
             break;
+        case O_CHANNEL:
+            if (cli_parse_size(CMD, "channel", p.value, &pa.channel)) return REB_EXIT_USAGE;
+            pa.channel_given = 1;
+            break;
+        case O_VARIABLE: pa.variable = p.value; break;
         case O_FS_IN:
             if (cli_parse_double(CMD, "fs-in", p.value, &pa.fs_in_hz)) return REB_EXIT_USAGE;
             if (!(pa.fs_in_hz > 0.0)) {
@@ -1105,6 +1151,14 @@ int cmd_paper(int argc, char **argv)
         cli_error(CMD, "--pulse and --recording exclude each other");
         return REB_EXIT_USAGE;
     }
+    if ((pa.channel_given || pa.variable || pa.fs_in_hz > 0.0) && !pa.pulse_path && !pa.recording_path) {
+        cli_error(CMD, "--%s applies to --pulse or --recording (the built-in pulse has no file)",
+                  pa.channel_given ? "channel" : pa.variable ? "variable" : "fs-in");
+        return REB_EXIT_USAGE;
+    }
+    const cli_names names = {paper_fields, sizeof paper_fields / sizeof paper_fields[0], 0,
+                             {pa.pulse_path, pa.recording_path, out_dir, NULL}};
+    cli_set_names(&names);
 
     paper P;
     memset(&P, 0, sizeof P);

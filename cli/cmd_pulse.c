@@ -42,7 +42,8 @@ static void help(void)
         "range, saturation, distinct values, decay time) and cut the largest unsaturated one.\n"
         "  RECORDING                 signal file (wav/flac/..., .f32/.f64 raw, .csv/.txt, .mat)\n"
         "  --fs HZ                   sample rate in Hz (required for raw and time-less text; default: from the file)\n"
-        "  --channel N               channel / column, 0-based (default 0; required for multi-channel audio)\n"
+        "  --channel N               channel / column / .npy row, 0-based (default 0; required when the file\n"
+        "                            holds several: an impact test's .npy rows time, force, response)\n"
         "  --variable NAME           .mat variable or text column name (default: the only one)\n"
         "  --full-scale V            ADC range +/-V in the unit of the samples (default: unknown,\n"
         "                            fraction relative to the largest |x|, saturation by flat tops)\n"
@@ -63,7 +64,11 @@ static void help(void)
         "                            saturated ones flagged, the chosen one and its cut) and STEM_decay\n"
         "                            (RMS envelope of the hit up to the next, threshold, decay time),\n"
         "                            .png and .svg beside PULSE (STEM: its name without extension); all or none\n"
-        "  --json                    print the report as JSON\n\n"
+        "  --json                    print the report as JSON\n"
+        "A chosen hit that uses less than half of the range, or has not decayed by the next hit or the\n"
+        "end of the recording, is a 'warning:' line on stderr (and in --json's \"warnings\").\n\n",
+        hc.threshold_db, hc.refractory_s, sc.pre_trigger_s);
+    printf(
         "inspect: one-sided amplitude spectrum of the pulse trimmed to each length (resolution\n"
         "1/length), its dominant resonances, their agreement with the longest length (within the\n"
         "coarser resolution) and the highest characteristic frequency each length supports (1/length).\n"
@@ -84,8 +89,7 @@ static void help(void)
         "  -o, --output PULSE        write it (.wav, .f32, .csv, .mat)\n\n"
         "Bad input (no hit found, every hit saturated, a recording shorter than the requested\n"
         "length) prints one line 'rebsim pulse: error: ...' and exits with a non-zero status.\n",
-        hc.threshold_db, hc.refractory_s, sc.pre_trigger_s, lengths, ic.max_peaks, ic.half_width_hz,
-        ic.floor_db, INSPECT_PLOT_MAX, builtin_fs_default());
+        lengths, ic.max_peaks, ic.half_width_hz, ic.floor_db, INSPECT_PLOT_MAX, builtin_fs_default());
 }
 
 /* Print s as a JSON string literal (file names may hold quotes, backslashes, control bytes). */
@@ -125,13 +129,24 @@ static int read_signal(const char *path, const read_args *a, reb_signal *s)
     o.fs_hz = a->fs_hz;
     o.channel = a->channel;
     o.variable = a->variable;
-    int rc = reb_signal_read(s, path, &o);
-    if (rc != REB_OK) return cli_lib_error(CMD, "cannot read signal", rc);
-    if (!a->channel_given && cli_check_mono(CMD, path, &o) != 0) {
-        reb_signal_free(s);
-        return REB_EXIT_FAIL;
-    }
-    return REB_EXIT_OK;
+    return cli_read_signal(CMD, "cannot read signal", path, &o, a->channel_given, s) ? REB_EXIT_FAIL : REB_EXIT_OK;
+}
+
+/* The library's fields (pulse.h, io.h) and the options that set them (cli_set_names). */
+static const cli_field pulse_fields[] = {
+    {"reb_read_options.fs_hz", "--fs", 0}, {"reb_read_options.variable", "--variable", 0},
+    {"reb_read_options.channel", "--channel", 0}, {"fs_hz", "--fs", 0}, {"pre_trigger_s", "--pre-trigger", 0},
+    {"length_s", "--length", 0}, {"exp_end", "--exp-window", 0}, {"adc_bits", "--adc-bits", 0},
+    {"full_scale", "--full-scale", 0}, {"threshold_db", "--threshold-db", 0}, {"refractory_s", "--refractory", 0},
+    {"lengths_s", "--lengths", 0}, {"max_peaks", "--peaks", 0}, {"half_width_hz", "--half-width", 0},
+    {"floor_db", "--floor-db", 0},
+};
+
+static void set_names(cli_names *names, const char *in, const char *out, const char *force)
+{
+    const cli_names n = {pulse_fields, sizeof pulse_fields / sizeof pulse_fields[0], 0, {in, out, force, NULL}};
+    *names = n;
+    cli_set_names(names);
 }
 
 static int write_pulse(const char *path, const char *name, const double *x, size_t n, double fs_hz)
@@ -216,7 +231,7 @@ static void print_hits(const char *path, const reb_signal *s, const reb_recordin
  * a->out, the figures named after the pulse file; nothing appears unless everything does. */
 static int write_pulse_plot(const char *path, const select_args *a, const reb_signal *s,
                             const reb_recording_stats *st, const reb_hit *hits, size_t nh, size_t chosen,
-                            const double *pulse, size_t np)
+                            const double *pulse, size_t np, double start_s)
 {
     char dir[4096], stem[256], name[300];
     const char *slash = strrchr(a->out, '/'), *base = slash ? slash + 1 : a->out;
@@ -242,7 +257,7 @@ static int write_pulse_plot(const char *path, const select_args *a, const reb_si
         cli_plot_set_footer(&cp, 0, "chosen hit of", path, "rebsim pulse select");
         const char *cut = a->force ? "H1 impulse response" : a->keep_dc ? "chosen hit" : "chosen hit, DC removed";
         reb_figure *fig = cli_fig_hits(&cp, "Hits of the recording and the chosen one", path, s->x, s->n, s->fs_hz,
-                                       hits, nh, chosen, pulse, np, cut, "Signal [unit of the recording]");
+                                       hits, nh, chosen, pulse, np, start_s, cut, "Signal [unit of the recording]");
         cli_hits_full_scale(&cp, fig, a->full_scale);
         snprintf(name, sizeof name, "%s_hits", stem);
         cli_plot_save(&cp, fig, name);
@@ -310,14 +325,22 @@ static int run_select(const char *path, const select_args *a)
     shown.full_scale = sel.full_scale;
     if (a->out) {
         ex = a->plot ? write_pulse_plot(path, &shown, &s, &sel.stats, sel.hits, sel.n_hits, sel.chosen, sel.pulse,
-                                        sel.n_pulse)
+                                        sel.n_pulse, sel.start_s)
                      : write_pulse(a->out, "pulse", sel.pulse, sel.n_pulse, s.fs_hz);
         if (ex != REB_EXIT_OK) goto out;
     }
     print_hits(path, &s, &sel.stats, &shown, sel.hits, sel.n_hits, sel.chosen);
     const reb_hit *h = &sel.hits[sel.chosen];
+    char warn[CLI_PULSE_WARNINGS_MAX][400];
+    const size_t n_warn = cli_pulse_warnings(&sel, s.fs_hz, warn);
+    for (size_t k = 0; k < n_warn; k++) fprintf(stderr, "rebsim %s: warning: %s\n", CMD, warn[k]);
     if (a->json) {
-        printf(",\n  \"pulse_start_s\": %.6f,\n  \"pulse_samples\": %zu,\n  \"pulse_s\": %.6f,\n"
+        printf(",\n  \"warnings\": [");
+        for (size_t k = 0; k < n_warn; k++) {
+            printf("%s", k ? ", " : "");
+            json_string(warn[k]);
+        }
+        printf("],\n  \"pulse_start_s\": %.6f,\n  \"pulse_samples\": %zu,\n  \"pulse_s\": %.6f,\n"
                "  \"h1_hits\": %zu,\n  \"output\": ",
                sel.start_s, sel.n_pulse, (double)sel.n_pulse / s.fs_hz, sel.h1_hits);
         if (a->out) json_string(a->out);
@@ -422,6 +445,8 @@ static int cmd_select(int argc, char **argv)
     }
     if (json_name_ok(a.json, "recording", p.positional[1]) || json_name_ok(a.json, "output", a.out))
         return REB_EXIT_USAGE;
+    cli_names names;
+    set_names(&names, p.positional[1], a.out, a.force);
     return run_select(p.positional[1], &a);
 }
 
@@ -625,6 +650,8 @@ static int cmd_inspect(int argc, char **argv)
     ic.half_width_hz = hw;
     ic.floor_db = floor_db;
     ic.exp_end = exp_end;
+    cli_names names;
+    set_names(&names, p.positional[1], plot_dir, NULL);
     ex = run_inspect(p.positional[1], &in, &ic, json, plot_dir);
 out:
     free(lengths);

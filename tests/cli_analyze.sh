@@ -82,8 +82,20 @@ if [ -f "$mat" ]; then
     pycheck "$tmp/cw105/summary.json" 's["rpm"] == 1797 and s["rpm_source"] == "X105RPM"' || bad "CWRU 105 rpm from file"
     pycheck "$tmp/cw105/summary.json" 'abs(s["envelope"]["fault_lines"][0]["peak_hz"] / (5.4152 * 1797 / 60) - 1) < 0.01' \
         || bad "CWRU 105: BPFI line"
+    # issue 10 item 8: the choice the library asks for names the option
+    if "$cli" analyze "${REB_DATA_DIR}/cwru/105.mat" --fs 12000 -o "$tmp/cwnv" >/dev/null 2>"$tmp/e"; then bad "CWRU without --variable accepted"; fi
+    grep -q "several arrays (X105_DE_time, X105_FE_time.*): choose one by name with --variable$" "$tmp/e" \
+        || bad "CWRU without --variable: message ($(cat "$tmp/e"))"
 else
     echo "skipped CWRU part: $mat not found"
+fi
+# issue 10 item 1: a multi-row .npy (time, force, response) is refused without --channel
+npy="${REB_DATA_DIR}/impact-pyfrf/measurements_2.npy"
+if [ -f "$npy" ]; then
+    if "$cli" analyze "$npy" -o "$tmp/npy" >/dev/null 2>"$tmp/e"; then bad "multi-row .npy without --channel accepted"; fi
+    [ "$(wc -l <"$tmp/e")" -eq 1 ] && grep -q "holds 2 channels: choose one with --channel N" "$tmp/e" \
+        || bad "multi-row .npy: message ($(cat "$tmp/e"))"
+    "$cli" analyze "$npy" --channel 1 -o "$tmp/npy" --quiet 2>/dev/null || bad "multi-row .npy with --channel 1"
 fi
 
 # 4. envelope and spectrum options, with numbers (derivations in tests/test_envelope.c and

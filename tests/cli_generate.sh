@@ -185,9 +185,14 @@ expect_fail infinite_time "inf.csv line 3: time is not finite" --speed-file "$T/
 printf 't_s,hz\n0,15\n1,inf\n' > "$T/infspeed.csv"
 expect_fail infinite_speed "line 3: speed inf hz is infinite" --speed-file "$T/infspeed.csv"
 printf 't_s,speed\n0,15\n1,15\n' > "$T/nounit.csv"
-expect_fail unknown_unit "unit unknown" --speed-file "$T/nounit.csv"
+expect_fail unknown_unit "unit unknown: give --speed-unit rpm|hz" --speed-file "$T/nounit.csv"
 expect_fail one_row "at least 2 rows" --speed-file "$T/one.csv"
-expect_fail outside_span "span" --speed-file "$T/short.txt" --speed-unit hz
+expect_fail outside_span "span.*(set --hold-ends)" --speed-file "$T/short.txt" --speed-unit hz
+# issue 10 item 8: the library names its fields, the message the options (a .mat of two arrays)
+if /usr/bin/python3 -c 'import numpy, scipy.io, sys; scipy.io.savemat(sys.argv[1], {"a": numpy.ones(50), "b": numpy.zeros(50)})' \
+  "$T/two.mat" 2>/dev/null; then
+  expect_fail mat_pulse_several "several arrays (a, b): choose one by name with --pulse-variable$" --pulse "$T/two.mat"
+fi
 expect_fail order_zero "order" --order 0
 expect_fail order_negative "order" --order -4.88
 expect_fail fs_zero "fs" --fs 0

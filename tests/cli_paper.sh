@@ -62,7 +62,7 @@ out="$tmp/paper"
 [ -s "$tmp/e" ] && bad "paper printed to stderr: $(cat "$tmp/e")"
 # exactly the figures and the two reports: no scratch or temporary files left behind
 count=$(ls -A "$out" | wc -l)
-[ "$count" -eq 41 ] || bad "expected 41 files (19 figures x 2, 2 reports, summary.json), found $count: $(ls -A "$out" | tr '\n' ' ')"
+[ "$count" -eq 42 ] || bad "expected 42 files (19 figures x 2, 2 reports, summary.json, base_pulse.mat), found $count: $(ls -A "$out" | tr '\n' ' ')"
 grep -q "SYNTHETIC" "$out/report.md" || bad "report.md does not say the pulse is SYNTHETIC"
 grep -q "SYNTHETIC" "$out/report.html" || bad "report.html does not say the pulse is SYNTHETIC"
 grep -q "SYNTHETIC" "$tmp/o" || bad "stdout does not say the pulse is SYNTHETIC"
@@ -120,19 +120,83 @@ rm -rf "$tmp/again"
 [ -e "$tmp/x" ] && bad "a failed run left $tmp/x behind"
 "$cli" paper -o "$tmp/no/such/dir" >/dev/null 2>"$tmp/e" && bad "missing parent folder accepted"
 
+"$cli" paper -o "$tmp/x" --channel 1 >/dev/null 2>"$tmp/e"
+[ $? -eq 2 ] && grep -q -- "--channel applies to --pulse or --recording" "$tmp/e" || bad "--channel without a file: $(cat "$tmp/e")"
+
 # 4. a measured hammer hit (shared data): the chosen hit becomes the pulse, said in the report
-rec="${REB_DATA_DIR:-../shared/data}/impact-pyfrf/impact1_resp.f32"
+data="${REB_DATA_DIR:-../shared/data}/impact-pyfrf"
+rec="$data/impact1_resp.f32"
 if [ -f "$rec" ]; then
     "$cli" paper -o "$tmp/meas" --recording "$rec" --fs-in 25600 >/dev/null 2>"$tmp/e" \
         || bad "measured recording: $(cat "$tmp/e")"
+    [ -s "$tmp/e" ] && bad "a clean measured hit printed to stderr: $(cat "$tmp/e")"
     if [ -s "$tmp/meas/report.md" ]; then
         grep -q "measured: hit 1 of 1" "$tmp/meas/report.md" || bad "measured provenance missing"
         grep -q "SYNTHETIC" "$tmp/meas/report.md" && bad "measured run calls its pulse SYNTHETIC"
+        grep -q "WARNING" "$tmp/meas/report.md" && bad "a clean measured hit is warned about"
         python3 "$tmp/check.py" "$tmp/meas" fig03_hits:950 fig07_pulse:600 -- \
             'abs(impacts - 82) <= 1' 'hits == 1 and chosen_hit == 1' || fail=1
     fi
+
+    # issue 10 item 2: the two documented routes to a measured pulse cut the same hit the same way
+    # (one code path, reb_pulse_select): `pulse select` to a file read back by `paper --pulse`, and
+    # `paper --recording`, give the same base pulse, sample for sample (base_pulse.mat: every
+    # double as used), and the same numbers
+    "$cli" pulse select "$rec" --fs 25600 -o "$tmp/sel.mat" >/dev/null 2>"$tmp/e" || bad "pulse select: $(cat "$tmp/e")"
+    "$cli" paper -o "$tmp/viafile" --pulse "$tmp/sel.mat" >/dev/null 2>"$tmp/e" || bad "paper --pulse: $(cat "$tmp/e")"
+    if [ -s "$tmp/viafile/base_pulse.mat" ] && [ -s "$tmp/meas/base_pulse.mat" ]; then
+        /usr/bin/python3 - "$tmp/sel.mat" "$tmp/viafile" "$tmp/meas" <<'PYEOF' || bad "the two routes give different pulses or numbers"
+import json, re, sys
+import numpy as np
+from scipy.io import loadmat
+sel, a, b = sys.argv[1:]
+cut = loadmat(sel)["pulse"].ravel()
+pa, pb = (loadmat(d + "/base_pulse.mat")["pulse"].ravel() for d in (a, b))
+ok = pa.shape == pb.shape and np.array_equal(pa, pb)            # the same samples, bit for bit
+ok &= len(pa) == round(len(cut) * 25000 / 25600)                  # the cut at 25.6 kHz, resampled
+ok &= abs(np.sum(pa**2) / 25000 / (np.sum(cut**2) / 25600) - 1) < 0.01  # the same energy: the same hit
+num = lambda d: re.search(r"^Machine-readable: `(.*)`$", open(d + "/report.md").read(), re.M).group(1)
+strip = lambda t: re.sub(r" hits=\S+ chosen_hit=\S+", "", t)
+ok &= strip(num(a)) == strip(num(b))
+sa, sb = (json.load(open(d + "/summary.json")) for d in (a, b))
+sa.pop("signal"), sb.pop("signal")
+ok &= sa == sb
+print("routes: %d / %d samples, cut %d, equal %s" % (len(pa), len(pb), len(cut), ok))
+sys.exit(0 if ok else 1)
+PYEOF
+    fi
 else
     echo "note: $rec absent, measured-recording case not run"
+fi
+
+# issue 10 item 1: a multi-row .npy (time, force, response) is refused without --channel (it took
+# the force row silently); --channel 1 is the response; the force row (a hit whose impulse lies
+# before the first onset the detector sees, leaving 0.2 s of sensor tail) and a hit cut before it
+# decays are loud warnings on stderr and in the report
+npy="$data/measurements_2.npy"
+if [ -f "$npy" ] && [ -f "$rec" ]; then
+    if "$cli" paper -o "$tmp/npy" --recording "$npy" >"$tmp/o" 2>"$tmp/e"; then bad "multi-row .npy without --channel accepted"; fi
+    [ "$(wc -l <"$tmp/e")" -eq 1 ] && grep -q "measurements_2.npy holds 2 channels: choose one with --channel" "$tmp/e" \
+        || bad "multi-row .npy: message ($(cat "$tmp/e"))"
+    [ -e "$tmp/npy" ] && bad "multi-row .npy refused but $tmp/npy written"
+    "$cli" paper -o "$tmp/npy1" --recording "$npy" --channel 1 >/dev/null 2>"$tmp/e" || bad "--channel 1: $(cat "$tmp/e")"
+    [ -s "$tmp/e" ] && bad "--channel 1 (the response) warned: $(cat "$tmp/e")"
+    "$cli" paper -o "$tmp/npy0" --recording "$npy" --channel 0 >/dev/null 2>"$tmp/e" || bad "--channel 0: $(cat "$tmp/e")"
+    grep -q "^rebsim paper: warning: base pulse: the chosen hit 1 uses 11.7 % of the range" "$tmp/e" \
+        || bad "the force row is not warned about: $(cat "$tmp/e")"
+    grep -q "^## WARNING: a poor base pulse" "$tmp/npy0/report.md" && grep -q "uses 11.7 % of the range" "$tmp/npy0/report.md" \
+        && grep -q "WARNING: a poor base" "$tmp/npy0/report.html" || bad "the force row: no warning in the report"
+    # a recording that ends 0.3 s into a hit that rings for 0.79 s: 0.5 s of noise at the level of
+    # its pre-trigger samples (so that the noise floor is known), then the hit's first 0.3 s
+    /usr/bin/python3 -c "
+import numpy as np, sys
+x = np.fromfile(sys.argv[1], '<f4').astype(float)
+q = np.random.default_rng(7).normal(x[:20].mean(), x[:20].std(), 12800)
+np.concatenate([q, x[:7680]]).astype('<f4').tofile(sys.argv[2])" "$rec" "$tmp/short.f32"
+    "$cli" paper -o "$tmp/short" --recording "$tmp/short.f32" --fs-in 25600 >/dev/null 2>"$tmp/e" || bad "short: $(cat "$tmp/e")"
+    grep -q "warning: base pulse: the chosen hit 1 has not decayed .* by the end of the recording at 0.8000 s" "$tmp/e" \
+        || bad "an undecayed hit is not warned about: $(cat "$tmp/e")"
+    grep -q "has not decayed" "$tmp/short/report.md" || bad "an undecayed hit: no warning in the report"
 fi
 
 [ $fail -eq 0 ] && echo "cli_paper: all checks passed"

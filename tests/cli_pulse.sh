@@ -166,4 +166,23 @@ expect_error "next hit" select "$tmp/rec.f32" --fs 25600 --full-scale 520 --leng
 [ -e "$tmp/never.wav" ] && bad "output left after failure"
 head -c 1000 "$tmp/force.f32" >"$tmp/short.f32"
 expect_error "force" select "$tmp/rec.f32" --fs 25600 --force "$tmp/short.f32"
+
+# issue 10 items 1 and 8: a multi-row .npy (time, force, response) read without --channel is
+# refused naming --channel (channel 0, the force, was taken silently); the force row's "hit" (its
+# impulse lies before the first onset the detector can see) is cut with a warning on stderr and in
+# --json; the response (--channel 1) is not warned about; library messages name the options
+npy="$data/measurements_2.npy"
+if [ -f "$npy" ]; then
+    expect_error "measurements_2.npy holds 2 channels: choose one with --channel N" select "$npy"
+    expect_error "measurements_2.npy holds 2 channels: choose one with --channel N" inspect "$npy"
+    "$cli" pulse select "$npy" --channel 0 --json >"$tmp/o" 2>"$tmp/e" || bad "--channel 0 ($(cat "$tmp/e"))"
+    grep -q "^rebsim pulse: warning: the chosen hit 1 uses 11.7 % of the range" "$tmp/e" || bad "force row: no warning ($(cat "$tmp/e"))"
+    python3 -c 'import json,sys; d=json.load(open(sys.argv[1])); assert len(d["warnings"]) == 1 and "11.7 %" in d["warnings"][0]' \
+        "$tmp/o" || bad "force row: no warning in --json"
+    "$cli" pulse select "$npy" --channel 1 >"$tmp/o" 2>"$tmp/e" || bad "--channel 1 ($(cat "$tmp/e"))"
+    [ -s "$tmp/e" ] && bad "the response row warned about: $(cat "$tmp/e")"
+fi
+expect_error ": --length: the recording holds" select "$tmp/rec.f32" --fs 25600 --length 5
+expect_error ": --lengths: the pulse is" inspect "$tmp/p.wav" --lengths 0.5,9
+expect_error "give it with --fs" select "$tmp/rec.f32"
 exit $fail

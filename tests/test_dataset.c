@@ -339,7 +339,7 @@ static void test_run_cancel(void **state)
     c.cancel_user = &calls;
     reb_clear_error();
     assert_int_equal(reb_dataset_run(s, &c, NULL), REB_ECANCELED);
-    assert_non_null(strstr(reb_last_error(), "--resume"));
+    assert_non_null(strstr(reb_last_error(), "continue with resume"));
     assert_true(test_dir_count(d) < 1 + reb_dataset_spec_n_chunks(s)); /* spec.json and some chunks */
     DIR *dir = opendir(d);
     for (struct dirent *e; dir && (e = readdir(dir));)
@@ -466,7 +466,7 @@ static void test_run_threads_verify(void **state)
     /* Running again without resume refuses; with resume there is nothing left to do. */
     reb_dataset_run_config c = reb_dataset_run_config_default(d1);
     assert_int_equal(reb_dataset_run(s, &c, NULL), REB_EINVAL);
-    assert_non_null(strstr(reb_last_error(), "--resume"));
+    assert_non_null(strstr(reb_last_error(), "run again with resume"));
     c.resume = 1;
     size_t before = 0;
     assert_int_equal(reb_dataset_run(s, &c, &before), REB_OK);

@@ -843,7 +843,7 @@ static void test_cwru_mat_equals_f32(void **state)
     expect_error(reb_signal_read(&a, mp, NULL), REB_EINVAL, "X130_FE_time");
     o.variable = "X130_DE_time";
     o.fs_hz = 0;
-    expect_error(reb_signal_read(&a, mp, &o), REB_EINVAL, "--fs");
+    expect_error(reb_signal_read(&a, mp, &o), REB_EINVAL, "reb_read_options.fs_hz");
     o.variable = "X999_DE_time";
     o.fs_hz = 12000;
     expect_error(reb_signal_read(&a, mp, &o), REB_ENODATA, "X130RPM");
@@ -871,7 +871,7 @@ static void test_read_errors(void **state)
     expect_error(reb_signal_read(&s, f->path, &o), REB_EFORMAT, "truncated");
     reb_read_options nofs = reb_read_options_default();
     put_bytes(at(f, "ok.f32"), "\0\0\x80?", 4);
-    expect_error(reb_signal_read(&s, f->path, &nofs), REB_EINVAL, "--fs");
+    expect_error(reb_signal_read(&s, f->path, &nofs), REB_EINVAL, "reb_read_options.fs_hz");
     o.channel = 1;
     expect_error(reb_signal_read(&s, f->path, &o), REB_ERANGE, "one channel");
     o.channel = 0;
@@ -900,7 +900,7 @@ static void test_read_errors(void **state)
     put_text(at(f, "back.csv"), "0,1\n0.001,2\n0.0005,3\n");
     expect_error(reb_signal_read(&s, f->path, NULL), REB_EFORMAT, "line 3");
     put_text(at(f, "one.csv"), "0.5\n");
-    expect_error(reb_signal_read(&s, f->path, NULL), REB_EINVAL, "--fs");
+    expect_error(reb_signal_read(&s, f->path, NULL), REB_EINVAL, "reb_read_options.fs_hz");
     put_text(at(f, "cols.csv"), "t,a\n0,1\n1,2\n");
     o.channel = 1;
     expect_error(reb_signal_read(&s, f->path, &o), REB_ERANGE, "value column 1");
@@ -1268,9 +1268,67 @@ static void test_check_mono(void **state)
     assert_int_equal(reb_signal_check_mono(f->path, &o), REB_OK);
     assert_int_equal(reb_signal_write(at(f, "mono.wav"), REB_OUT_WAV, NULL, frames, 6, 8000.0), REB_OK);
     assert_int_equal(reb_signal_check_mono(f->path, NULL), REB_OK);
+    /* text: two value columns are two channels unless one is named; a time column is not one */
     put_text(at(f, "two.csv"), "a,b\n1,2\n3,4\n");
-    assert_int_equal(reb_signal_check_mono(f->path, NULL), REB_OK); /* columns are chosen by name or index */
+    o = opts_fs(100);
+    expect_error(reb_signal_check_mono(f->path, &o), REB_EINVAL, "two.csv has 2 channels: choose one with "
+                 "reb_read_options.channel");
+    o.variable = "b";
+    assert_int_equal(reb_signal_check_mono(f->path, &o), REB_OK);
+    put_text(at(f, "tv.csv"), "t,x\n0,2\n0.01,4\n0.02,3\n");
+    assert_int_equal(reb_signal_check_mono(f->path, NULL), REB_OK);
     assert_int_equal(reb_signal_check_mono(at(f, "nosuch.wav"), NULL), REB_OK); /* the read says why */
+}
+
+/* reb_signal_read_channels counts the channels the read chose from, in every kind of file: an
+ * impact test's .npy rows (time, force, response) are two channels, the time row not counted. */
+static void test_read_channels(void **state)
+{
+    fixture *f = *state;
+    reb_signal s;
+    size_t nch = 0;
+    const double tfr[9] = {0, 0.5, 1, 7, 8, 9, -1, -2, -3}; /* rows: time (fs 2 Hz), force, response */
+    put_npy(at(f, "tfr.npy"), "{'descr': '<f8', 'fortran_order': False, 'shape': (3, 3), }", tfr, sizeof tfr);
+    reb_read_options o = reb_read_options_default();
+    assert_int_equal(reb_signal_read_channels(&s, f->path, &o, &nch), REB_OK);
+    assert_true(nch == 2 && s.fs_hz == 2 && s.x[0] == 7);
+    reb_signal_free(&s);
+    expect_error(reb_signal_check_mono(f->path, NULL), REB_EINVAL, "tfr.npy has 2 channels");
+    const double one[3] = {1, 2, 3};
+    put_npy(at(f, "one.npy"), "{'descr': '<f8', 'fortran_order': False, 'shape': (3,), }", one, sizeof one);
+    o = opts_fs(100);
+    assert_int_equal(reb_signal_read_channels(&s, f->path, &o, &nch), REB_OK);
+    assert_int_equal(nch, 1);
+    reb_signal_free(&s);
+    put_text(at(f, "three.csv"), "t_s,a,b,c\n0,1,2,3\n0.5,4,5,6\n");
+    assert_int_equal(reb_signal_read_channels(&s, f->path, NULL, &nch), REB_OK);
+    assert_int_equal(nch, 3);
+    reb_signal_free(&s);
+    o = reb_read_options_default();
+    o.variable = "c";
+    assert_int_equal(reb_signal_read_channels(&s, f->path, &o, &nch), REB_OK);
+    assert_true(nch == 1 && s.x[1] == 6);
+    reb_signal_free(&s);
+    const double frames[6] = {0.1, -0.2, 0.3, -0.4, 0.5, -0.6};
+    assert_int_equal(reb_signal_write(at(f, "tri.wav"), REB_OUT_WAV, NULL, frames, 2, 8000.0), REB_OK);
+    reb_writer *w;
+    assert_int_equal(reb_writer_create(&w, f->path, REB_OUT_WAV, NULL, 8000.0, 3), REB_OK);
+    assert_int_equal(reb_writer_write(w, frames, 2), REB_OK);
+    assert_int_equal(reb_writer_commit(w), REB_OK);
+    reb_writer_destroy(w);
+    assert_int_equal(reb_signal_read_channels(&s, f->path, NULL, &nch), REB_OK);
+    assert_int_equal(nch, 3);
+    reb_signal_free(&s);
+    double mat[6] = {1, 2, 3, 4, 5, 6}; /* 3 x 2: two columns */
+    assert_int_equal(reb_signal_write(at(f, "m.mat"), REB_OUT_MAT, "x", mat, 6, 100.0), REB_OK);
+    assert_int_equal(reb_signal_read_channels(&s, f->path, NULL, &nch), REB_OK);
+    assert_int_equal(nch, 1); /* a vector */
+    reb_signal_free(&s);
+    o = opts_fs(100);
+    o.kind = REB_FILE_F32;
+    assert_int_equal(reb_signal_read_channels(&s, f->path, &o, &nch), REB_OK);
+    assert_int_equal(nch, 1); /* raw: one channel whatever the bytes */
+    reb_signal_free(&s);
 }
 
 /* ---------------------------------------------------------------- hostile input (issue 14) */
@@ -1727,6 +1785,7 @@ int main(void)
         cmocka_unit_test_setup_teardown(test_text_time_column_printed, setup, teardown),
         cmocka_unit_test_setup_teardown(test_speed_file, setup, teardown),
         cmocka_unit_test_setup_teardown(test_check_mono, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_read_channels, setup, teardown),
         cmocka_unit_test_setup_teardown(test_read_subnormal_time_step, setup, teardown),
         cmocka_unit_test_setup_teardown(test_read_npy_claimed_size, setup, teardown),
         cmocka_unit_test_setup_teardown(test_read_mat_hostile, setup, teardown),

@@ -134,6 +134,47 @@ static void test_select_h1_of_itself(void **state)
     free(x);
 }
 
+/* The warnings (issue 10 item 1): a hit that covers little of a known range, and a recording that
+ * ends before the chosen hit has decayed, are flagged; a good selection is not. */
+static void test_select_warnings(void **state)
+{
+    (void)state;
+    size_t n;
+    double *x = recording(&n);
+    reb_pulse_select_config c = reb_pulse_select_config_default(FS);
+    assert_true(c.min_fraction == 0.5);
+    reb_pulse_selection s;
+    assert_int_equal(reb_pulse_select(x, n, NULL, &c, &s), REB_OK);
+    assert_int_equal(s.warnings, 0u); /* the 2.0 hit: the whole range (relative), decayed by the next */
+    reb_pulse_selection_free(&s);
+    /* an ADC of +/- 250 g: the largest hit (peak ~100 g) uses 40 % of it */
+    c.hits.full_scale = 250.0;
+    assert_int_equal(reb_pulse_select(x, n, NULL, &c, &s), REB_OK);
+    assert_true(s.hits[s.chosen].fraction < 0.5 && s.hits[s.chosen].fraction > 0.3);
+    assert_int_equal(s.warnings, (unsigned)REB_PULSE_WARN_LOW_RANGE);
+    reb_pulse_selection_free(&s);
+    c.min_fraction = 0.3;
+    assert_int_equal(reb_pulse_select(x, n, NULL, &c, &s), REB_OK);
+    assert_int_equal(s.warnings, 0u);
+    reb_pulse_selection_free(&s);
+    /* the recording ends 0.2 s after the largest hit's onset (it rings for ~0.45 s) */
+    c = reb_pulse_select_config_default(FS);
+    const size_t cut = (size_t)llround(2.0 * FS);
+    assert_int_equal(reb_pulse_select(x, cut, NULL, &c, &s), REB_OK);
+    assert_int_equal(s.chosen, 2);
+    assert_false(s.hits[2].decayed);
+    assert_int_equal(s.warnings, (unsigned)REB_PULSE_WARN_NOT_DECAYED);
+    reb_pulse_selection_free(&s);
+    c.length_s = 0.1; /* a length chosen by the caller: the cut is not where the hit was stopped */
+    assert_int_equal(reb_pulse_select(x, cut, NULL, &c, &s), REB_OK);
+    assert_int_equal(s.warnings, 0u);
+    reb_pulse_selection_free(&s);
+    c = reb_pulse_select_config_default(FS);
+    c.min_fraction = 1.5;
+    expect_error(reb_pulse_select(x, n, NULL, &c, &s), REB_EINVAL, "min_fraction");
+    free(x);
+}
+
 static void test_select_errors(void **state)
 {
     (void)state;
@@ -257,6 +298,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_select_equals_its_steps),
         cmocka_unit_test(test_select_h1_of_itself),
+        cmocka_unit_test(test_select_warnings),
         cmocka_unit_test(test_select_errors),
         cmocka_unit_test(test_inspect_builtin),
     };

@@ -8,7 +8,7 @@
  * shards or MPI ranks produced it.
  *
  * Output folder OUT:
- *   spec.json           canonical copy of the spec (identity check for --resume)
+ *   spec.json           canonical copy of the spec (identity check for resume)
  *   data-CCCCCC.h5      chunk C: examples [C*M, min((C+1)*M, n)), M = chunk_examples; written to a
  *                       temporary ".data-CCCCCC.h5.tmp-PID-hdf5ds" and renamed, so a chunk file that exists
  *                       is complete; HDF5 layout in docs/dataset.md
@@ -163,7 +163,7 @@ typedef struct {
     void *progress_user;
     reb_cancel_fn cancel;    /* may be NULL; polled by the calling thread at least every 0.2 s while it
                                 waits for examples and before each chunk file: nonzero stops the run
-                                with REB_ECANCELED (finished chunk files stay, see --resume) */
+                                with REB_ECANCELED (finished chunk files stay, see resume) */
     void *cancel_user;
 } reb_dataset_run_config;
 

@@ -112,7 +112,7 @@ int reb_file_kind_parse(const char *name, reb_file_kind *kind);
  *                small to give a finite sampling rate;
  *   REB_ENODATA  empty file or no data rows; missing .mat variable or text column (message lists the
  *                names available);
- *   REB_EINVAL   invalid option, missing sampling rate ("give it with --fs"), rate disagreeing with
+ *   REB_EINVAL   invalid option, missing sampling rate ("give it with reb_read_options.fs_hz"), rate disagreeing with
  *                the file, ambiguous .mat variable;
  *   REB_ERANGE   channel/column beyond the file's, cut region beyond the data;
  *   REB_EUNSUPPORTED  a file kind that cannot be opened;
@@ -120,11 +120,21 @@ int reb_file_kind_parse(const char *name, reb_file_kind *kind);
  *   REB_ENOMEM. */
 int reb_signal_read(reb_signal *out, const char *path, const reb_read_options *opt);
 
-/* An audio file read without a choice of channel must have one channel: with several, channel 0
- * would be taken silently (a drive-end / fan-end recording analysed on the wrong sensor). REB_OK
- * when path is not audio (by opt->kind or its extension), cannot be opened as audio (the read says
- * why), or has one channel; REB_EINVAL "PATH has N channels: choose one (0-based: 0 = first)".
- * opt NULL = defaults. Opens the file's header only. */
+/* As reb_signal_read, and *n_channels (may be NULL) = how many channels opt->channel chose from:
+ * audio channels; text value columns (the time column not counted; 1 when opt->variable names the
+ * column); .npy channels along the shorter axis (a time row or column not counted); columns of a
+ * .mat matrix (1 for a vector); 1 for raw files. A caller whose user chose no channel refuses a file
+ * with *n_channels > 1 (channel 0 would be taken silently: the force row of an impact test, the fan
+ * end of a drive-end recording). Set on success only. Returns as reb_signal_read. */
+int reb_signal_read_channels(reb_signal *out, const char *path, const reb_read_options *opt, size_t *n_channels);
+
+/* A file read without a choice of channel must hold one channel: with several, channel 0 would be
+ * taken silently. REB_OK when path holds one channel (as reb_signal_read_channels counts them), is
+ * raw, or cannot be read with opt (the read says why); REB_EINVAL "PATH has N channels: choose one
+ * with reb_read_options.channel (0-based: 0 = first)". opt NULL = defaults (its channel, region,
+ * DC and resampling are ignored). Audio: opens the header only; text, .mat and .npy: parses the
+ * file (a time row or column is recognised by its values), so a caller that reads the file anyway
+ * should use reb_signal_read_channels instead. */
 int reb_signal_check_mono(const char *path, const reb_read_options *opt);
 
 /* Free s->x and reset s to {NULL, 0, 0}. Accepts NULL and an already freed signal. */

@@ -221,7 +221,21 @@ typedef struct {
     double exp_end;        /* exponential window from the onset (the H1 response: from its first
                               sample) down to exp_end at the last sample, 0 < exp_end <= 1;
                               default 1 = no window (reb_pulse_exp_window) */
+    double min_fraction;   /* REB_PULSE_WARN_LOW_RANGE below this fraction of the range, 0..1;
+                              default 0.5 (the paper's hit covers over 90 %) */
 } reb_pulse_select_config;
+
+/* Flags of reb_pulse_selection.warnings: a pulse was cut, but it is a poor base pulse. A program
+ * says so loudly (rebsim pulse select and rebsim paper: stderr and the report). */
+enum {
+    /* the chosen hit covers less than min_fraction of the range: a weak hit, or no hit at all (the
+     * wrong channel: a hammer's force row, whose impulse lies before the first onset the detector
+     * can see, leaves only the sensor's tail) */
+    REB_PULSE_WARN_LOW_RANGE = 1u << 0,
+    /* the chosen hit has not decayed (reb_hit.decayed 0) by the next hit or the end of the
+     * recording: the pulse, cut there, is shorter than the structure's response */
+    REB_PULSE_WARN_NOT_DECAYED = 1u << 1
+};
 
 /* The defaults above, with reb_hit_config_default(fs_hz). */
 reb_pulse_select_config reb_pulse_select_config_default(double fs_hz);
@@ -239,6 +253,7 @@ typedef struct {
     double start_s;            /* time in the recording of the cut's first sample: onset - pre-trigger
                                   (clamped at 0) */
     size_t h1_hits;            /* hits averaged into the H1 response; 0 without force */
+    unsigned warnings;         /* REB_PULSE_WARN_* flags (0: none) */
 } reb_pulse_selection;
 
 /* Select the base pulse from x[n] (cfg->hits.fs_hz). force: NULL, or the force channel of the
@@ -246,8 +261,9 @@ typedef struct {
  * averaged over every unsaturated hit whose segment holds the pulse's length, force and response
  * each minus its median (the response's DC only without keep_dc).
  * out is filled (free with reb_pulse_selection_free; on failure all zero).
+ * out->warnings flags what makes the pulse a poor one (REB_PULSE_WARN_*).
  * Returns REB_OK, REB_EINVAL (a config field out of range, naming it: pre_trigger_s, length_s,
- * exp_end, adc_bits, both full_scale and adc_bits), the codes of reb_hits_find (REB_ENODATA: no hit),
+ * exp_end, adc_bits, min_fraction, both full_scale and adc_bits), the codes of reb_hits_find (REB_ENODATA: no hit),
  * reb_hits_choose (REB_ENODATA: every hit saturated), reb_pulse_cut (REB_ERANGE: the recording or
  * the next hit ends before the requested length), reb_pulse_h1, REB_ENODATA (force: no unsaturated
  * hit holds the pulse's length before the next one), REB_ENOMEM. */

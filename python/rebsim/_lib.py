@@ -178,13 +178,13 @@ class RecordingStats(Structure):
 
 class PulseSelectConfig(Structure):
     _fields_ = [("hits", HitConfig), ("adc_bits", c_uint), ("pre_trigger_s", c_double), ("length_s", c_double),
-                ("keep_dc", c_int), ("exp_end", c_double)]
+                ("keep_dc", c_int), ("exp_end", c_double), ("min_fraction", c_double)]
 
 
 class PulseSelection(Structure):
     _fields_ = [("hits", POINTER(Hit)), ("n_hits", c_size_t), ("chosen", c_size_t), ("stats", RecordingStats),
                 ("full_scale", c_double), ("pulse", POINTER(c_double)), ("n_pulse", c_size_t),
-                ("start_s", c_double), ("h1_hits", c_size_t)]
+                ("start_s", c_double), ("h1_hits", c_size_t), ("warnings", c_uint)]
 
 
 class Resonance(Structure):
@@ -261,6 +261,8 @@ reb_read_options_default = _fn("reb_read_options_default", ReadOptions)
 reb_file_kind_parse = _fn("reb_file_kind_parse", c_int, c_char_p, POINTER(c_int))
 reb_signal_read = _fn("reb_signal_read", c_int, POINTER(Signal), c_char_p, POINTER(ReadOptions))
 reb_signal_check_mono = _fn("reb_signal_check_mono", c_int, c_char_p, POINTER(ReadOptions))
+reb_signal_read_channels = _fn("reb_signal_read_channels", c_int, POINTER(Signal), c_char_p, POINTER(ReadOptions),
+                               POINTER(c_size_t))
 reb_signal_free = _fn("reb_signal_free", None, POINTER(Signal))
 reb_sha256 = _fn("reb_sha256", None, c_void_p, c_size_t, c_char_p)
 

@@ -3,11 +3,13 @@
 .f32/.f64, text tables, MATLAB .mat (libmatio), NumPy .npy."""
 import os
 import weakref
-from ctypes import byref, c_int
+from ctypes import byref, c_int, c_size_t
 
 import numpy as np
 
 from . import _lib as L
+
+EINVAL = -1  # REB_EINVAL (error.h)
 
 __all__ = ["read", "SignalData"]
 
@@ -57,8 +59,9 @@ def read(path, variable=None, channel=None, fs=None, *, start_s=0.0, length_s=0.
                                    .txt .dat .tsv: one column with fs, or a time column first),
                                    .mat (variable by name), .npy (1-D or 2-D)
     variable : str                 .mat variable, or text column by header name (default: the only one)
-    channel : int                  0-based channel / column; None = the only one (a multi-channel
-                                   audio file is refused: choose one)
+    channel : int                  0-based channel / column; None = the only one (a file of several
+                                   channels - audio, text value columns, .npy rows after a time row,
+                                   .mat matrix columns - is refused: choose one)
     fs : float, Hz                 the sampling rate when the file does not state it (checked
                                    against the file's when it does)
     start_s, length_s : s          cut a region (length 0 = to the end)
@@ -83,13 +86,21 @@ def read(path, variable=None, channel=None, fs=None, *, start_s=0.0, length_s=0.
     o.remove_dc = 1 if remove_dc else 0
     o.resample_to_hz = 0.0 if resample_to is None else float(resample_to)
     p = L.fspath(path)
-    if channel is None:
-        rc = L.reb_signal_check_mono(p, byref(o))
-        if rc:
-            L.raise_error(rc)
     sig = L.Signal()
-    rc = L.reb_signal_read(byref(sig), p, byref(o))
+    nch = c_size_t(1)
+    rc = L.reb_signal_read_channels(byref(sig), p, byref(o), byref(nch))
     if rc:
-        msg = L.last_error().replace("give it with --fs", "give it with fs=")
-        raise L.error_from_code(rc, msg)
-    return SignalData(_owned_array(sig), sig.fs_hz, os.fspath(path))
+        raise L.error_from_code(rc, _names_arguments(L.last_error()))
+    x = _owned_array(sig)
+    if channel is None and nch.value > 1:
+        raise L.error_from_code(EINVAL, f"{os.fspath(path)} has {nch.value} channels: choose one with "
+                                          f"channel= (0-based: 0 = first)")
+    return SignalData(x, sig.fs_hz, os.fspath(path))
+
+
+def _names_arguments(msg):
+    """The library's messages name the fields of reb_read_options; name this function's arguments."""
+    for field, arg in (("reb_read_options.fs_hz", "fs="), ("reb_read_options.variable", "variable="),
+                       ("reb_read_options.channel", "channel=")):
+        msg = msg.replace(field, arg)
+    return msg

@@ -162,7 +162,9 @@ def select(recording, fs=None, *, channel=None, variable=None, force=None, full_
     exp_end : float                exponential window down to this at the last sample, (0, 1]
                                    [{exp_end}: none]
 
-    Returns a Selection. Raises NoDataError when no hit is found or every hit is saturated,
+    Returns a Selection (its pulse's meta["warnings"]: "low_range" when the chosen hit covers less
+    than half the range, "not_decayed" when it has not decayed by the next hit or the end; pulse.h
+    REB_PULSE_WARN_*). Raises NoDataError when no hit is found or every hit is saturated,
     RangeError when the recording (or the next hit) ends before the requested length.
     """
     x, rate = _samples(recording, fs, "recording", variable, channel)
@@ -200,7 +202,8 @@ def select(recording, fs=None, *, channel=None, variable=None, force=None, full_
         chosen = int(s.chosen)
         meta = {"source": "selected", "recording": str(recording) if isinstance(recording, str) else None,
                 "hit": chosen + 1, "onset_s": float(hits[chosen]["onset_s"]), "start_s": s.start_s,
-                "h1": force is not None, "fraction": float(hits[chosen]["fraction"])}
+                "h1": force is not None, "fraction": float(hits[chosen]["fraction"]),
+                "warnings": [w for bit, w in ((1, "low_range"), (2, "not_decayed")) if s.warnings & bit]}
         return Selection(Pulse(pulse, rate, source="selected", meta=meta), hits, chosen, st, s.full_scale,
                          s.start_s, int(s.h1_hits))
     finally:

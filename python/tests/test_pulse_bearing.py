@@ -52,6 +52,12 @@ def test_select_equals_the_program(run_cli, tmp, data_dir):
     # an array with its rate gives the same selection as the file
     x, fs = rebsim.read(rec, fs=25600)
     assert np.array_equal(rebsim.pulse.select(x, fs=fs).pulse.x, rebsim.pulse.select(rec, fs=25600).pulse.x)
+    # the warnings of the library (pulse.h): the force channel's "hit" covers 12 % of its range
+    npy = data_dir / "impact-pyfrf" / "measurements_2.npy"
+    with pytest.raises(rebsim.InvalidParameterError, match="has 2 channels: choose one with channel="):
+        rebsim.read(npy)
+    assert rebsim.pulse.select(npy, channel=0).pulse.meta["warnings"] == ["low_range"]
+    assert rebsim.pulse.select(npy, channel=1).pulse.meta["warnings"] == []
 
 
 def test_select_defaults_are_the_library_s():

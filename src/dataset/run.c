@@ -209,7 +209,7 @@ int reb_dataset_run(const reb_dataset_spec *spec, const reb_dataset_run_config *
     if (!rc) rc = prepare_dir(spec, cfg->out_dir, &lock_fd);
     if (!rc) rc = scan_dir(cfg->out_dir, c0, c1, cfg->resume, &finished);
     if (!rc && finished && !cfg->resume)
-        rc = reb__error(REB_EINVAL, "'%s' already holds %zu chunk file(s) of this shard: use --resume",
+        rc = reb__error(REB_EINVAL, "'%s' already holds %zu chunk file(s) of this shard: run again with resume",
                         cfg->out_dir, finished);
     if (rc) {
         reb__dir_unlock(lock_fd);
@@ -280,7 +280,7 @@ int reb_dataset_run(const reb_dataset_spec *spec, const reb_dataset_run_config *
                 /* a bounded wait, so that a cancel request is seen while long examples generate */
                 if (cfg->cancel && cfg->cancel(cfg->cancel_user)) {
                     set_error(&pl, reb__error(REB_ECANCELED, "cancelled after %zu of %zu example(s) of this run "
-                                              "(finished chunk files are kept: continue with --resume)",
+                                              "(finished chunk files are kept: continue with resume)",
                                               done, n_todo));
                     break;
                 }
@@ -308,7 +308,7 @@ int reb_dataset_run(const reb_dataset_spec *spec, const reb_dataset_run_config *
         reb__ds_chunk_name(name, sizeof name, c);
         int wrc = cfg->cancel && cfg->cancel(cfg->cancel_user)
                       ? reb__error(REB_ECANCELED, "cancelled after %zu of %zu example(s) of this run (finished "
-                                   "chunk files are kept: continue with --resume)", done, n_todo)
+                                   "chunk files are kept: continue with resume)", done, n_todo)
                       : reb__ds_write_file(spec, cfg->out_dir, name, batch, zbatch, m, c);
         for (size_t k = 0; k < m; k++) {
             reb_ds_example_free(&batch[k]);

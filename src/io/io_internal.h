@@ -81,17 +81,24 @@ int reb__cut_range(const char *path, const reb_read_options *opt, double fs, siz
 int reb__region(const char *path, const reb_read_options *opt, double file_fs, size_t total, double *fs_hz,
                 size_t *i0, size_t *count, double **y);
 
+/* What a reading helper found besides the samples: first = index in the file of the first sample
+ * returned; channels = how many channels opt->channel chose from (reb_signal_read_channels). */
+typedef struct {
+    size_t first;
+    size_t channels;
+} reb__read_info;
+
 /* Reading helpers, one per file kind: the selected channel, already cut (opt's region), at the rate
- * *fs_hz (resolved with reb__resolve_fs). *first: index in the file of the first sample returned.
+ * *fs_hz (resolved with reb__resolve_fs), and *info.
  * Text checks non-finite samples itself (naming the line); the others leave that to the caller. */
 int reb__read_sndfile(const char *path, const reb_read_options *opt, double **x, size_t *n, double *fs_hz,
-                      size_t *first);
+                      reb__read_info *info);
 int reb__read_text(const char *path, const reb_read_options *opt, double **x, size_t *n, double *fs_hz,
-                   size_t *first);
+                   reb__read_info *info);
 int reb__read_npy(const char *path, const reb_read_options *opt, double **x, size_t *n, double *fs_hz,
-                  size_t *first);
+                  reb__read_info *info);
 int reb__read_mat(const char *path, const reb_read_options *opt, double **x, size_t *n, double *fs_hz,
-                  size_t *first);
+                  reb__read_info *info);
 
 /* Check a time column t[r * stride], r < n (n >= 2): finite, strictly increasing, a mean step that is
  * a normal number with a finite reciprocal (BAD_STEP otherwise: a subnormal step such as 1e-310 s),

@@ -135,7 +135,7 @@ static void reb__append_name(char *list, size_t len, size_t *count, const char *
 }
 
 int reb__read_mat(const char *path, const reb_read_options *opt, double **x, size_t *n, double *fs_hz,
-                  size_t *first)
+                  reb__read_info *ri)
 {
     char all[256] = "", vectors[256] = "", fs_name[64] = "", only[64] = "";
     size_t n_all = 0, n_vec = 0;
@@ -200,7 +200,7 @@ int reb__read_mat(const char *path, const reb_read_options *opt, double **x, siz
             goto done;
         }
         if (n_vec > 1) {
-            rc = reb__error(REB_EINVAL, "%s: several arrays (%s): choose one by name", path, vectors);
+            rc = reb__error(REB_EINVAL, "%s: several arrays (%s): choose one by name with reb_read_options.variable", path, vectors);
             goto done;
         }
         target = only;
@@ -287,7 +287,8 @@ int reb__read_mat(const char *path, const reb_read_options *opt, double **x, siz
         y[i] = reb__mat_elem(v, base + i);
     *x = y;
     *n = cnt;
-    *first = i0;
+    ri->first = i0;
+    ri->channels = nch;
     y = NULL;
 done:
     free(y);

@@ -101,7 +101,7 @@ static double reb__npy_value(const unsigned char *p, const reb__npy_header *hd)
 }
 
 int reb__read_npy(const char *path, const reb_read_options *opt, double **x, size_t *n, double *fs_hz,
-                  size_t *first)
+                  reb__read_info *ri)
 {
     char eb[128];
     unsigned char pre[12];
@@ -216,7 +216,8 @@ int reb__read_npy(const char *path, const reb_read_options *opt, double **x, siz
 #undef REB__NPY_AT
     *x = y;
     *n = cnt;
-    *first = i0;
+    ri->first = i0;
+    ri->channels = nch - (size_t)has_time;
     y = NULL;
 done:
     free(t);

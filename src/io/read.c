@@ -74,7 +74,7 @@ int reb__resolve_fs(const char *path, double file_fs, double opt_fs, double *fs)
                           path, file_fs, opt_fs);
     *fs = file_fs > 0 ? file_fs : opt_fs;
     if (!(*fs > 0))
-        return reb__error(REB_EINVAL, "%s: the file does not state its sampling rate: give it with --fs",
+        return reb__error(REB_EINVAL, "%s: the file does not state its sampling rate: give it with reb_read_options.fs_hz",
                           path);
     return REB_OK;
 }
@@ -125,7 +125,7 @@ void reb__cut_apply(double **x, size_t *n, size_t i0, size_t count)
 
 /* Raw little-endian float32/float64: the cut is done by seeking, so only the region is read. */
 static int reb__read_raw(const char *path, const reb_read_options *opt, size_t size, double **x, size_t *n,
-                         double *fs_hz, size_t *first)
+                         double *fs_hz, reb__read_info *ri)
 {
     char eb[128];
     unsigned char buf[8192];
@@ -133,7 +133,7 @@ static int reb__read_raw(const char *path, const reb_read_options *opt, size_t s
     int rc;
     if (!(opt->fs_hz > 0))
         return reb__error(REB_EINVAL,
-                          "%s: a raw float file does not state its sampling rate: give it with --fs", path);
+                          "%s: a raw float file does not state its sampling rate: give it with reb_read_options.fs_hz", path);
     if (opt->channel != 0)
         return reb__error(REB_ERANGE, "%s: channel %zu requested but a raw file holds one channel (0)", path,
                           opt->channel);
@@ -175,7 +175,8 @@ static int reb__read_raw(const char *path, const reb_read_options *opt, size_t s
     }
     *x = y;
     *n = cnt;
-    *first = i0;
+    ri->first = i0;
+    ri->channels = 1;
     y = NULL;
 done:
     free(y);
@@ -213,7 +214,7 @@ static int reb__sndfile_truncated(SNDFILE *sf, char *detail, size_t len)
 }
 
 int reb__read_sndfile(const char *path, const reb_read_options *opt, double **x, size_t *n, double *fs_hz,
-                      size_t *first)
+                      reb__read_info *ri)
 {
     SF_INFO info;
     double *buf = NULL, *y = NULL;
@@ -292,7 +293,8 @@ int reb__read_sndfile(const char *path, const reb_read_options *opt, double **x,
     }
     *x = y;
     *n = cnt;
-    *first = i0;
+    ri->first = i0;
+    ri->channels = nch;
     y = NULL;
 done:
     free(y);
@@ -318,6 +320,11 @@ static int reb__check_options(const reb_read_options *o)
 
 int reb_signal_read(reb_signal *out, const char *path, const reb_read_options *opt_in)
 {
+    return reb_signal_read_channels(out, path, opt_in, NULL);
+}
+
+int reb_signal_read_channels(reb_signal *out, const char *path, const reb_read_options *opt_in, size_t *n_channels)
+{
     char eb[128];
     assert(out && path);
     memset(out, 0, sizeof *out);
@@ -335,29 +342,30 @@ int reb_signal_read(reb_signal *out, const char *path, const reb_read_options *o
 
     reb_file_kind kind = opt.kind == REB_FILE_AUTO ? reb_file_kind_from_path(path) : opt.kind;
     double *x = NULL, fs = 0;
-    size_t n = 0, first = 0;
+    size_t n = 0;
+    reb__read_info ri = {0, 1};
     switch (kind) {
     case REB_FILE_F32:
-        rc = reb__read_raw(path, &opt, 4, &x, &n, &fs, &first);
+        rc = reb__read_raw(path, &opt, 4, &x, &n, &fs, &ri);
         break;
     case REB_FILE_F64:
-        rc = reb__read_raw(path, &opt, 8, &x, &n, &fs, &first);
+        rc = reb__read_raw(path, &opt, 8, &x, &n, &fs, &ri);
         break;
     case REB_FILE_TEXT:
-        rc = reb__read_text(path, &opt, &x, &n, &fs, &first);
+        rc = reb__read_text(path, &opt, &x, &n, &fs, &ri);
         break;
     case REB_FILE_MAT:
-        rc = reb__read_mat(path, &opt, &x, &n, &fs, &first);
+        rc = reb__read_mat(path, &opt, &x, &n, &fs, &ri);
         break;
     case REB_FILE_NPY:
-        rc = reb__read_npy(path, &opt, &x, &n, &fs, &first);
+        rc = reb__read_npy(path, &opt, &x, &n, &fs, &ri);
         break;
     case REB_FILE_SNDFILE:
-        rc = reb__read_sndfile(path, &opt, &x, &n, &fs, &first);
+        rc = reb__read_sndfile(path, &opt, &x, &n, &fs, &ri);
         break;
     case REB_FILE_AUTO:
     default:
-        rc = reb__read_sndfile(path, &opt, &x, &n, &fs, &first);
+        rc = reb__read_sndfile(path, &opt, &x, &n, &fs, &ri);
         if (rc == REB_EFORMAT)
             rc =
                 reb__error(REB_EUNSUPPORTED,
@@ -371,7 +379,7 @@ int reb_signal_read(reb_signal *out, const char *path, const reb_read_options *o
 
     for (size_t i = 0; i < n; i++)
         if (!isfinite(x[i])) {
-            rc = reb__error(REB_EFORMAT, "%s: sample %zu is %s", path, first + i,
+            rc = reb__error(REB_EFORMAT, "%s: sample %zu is %s", path, ri.first + i,
                             isnan(x[i]) ? "NaN" : "infinite");
             free(x);
             return rc;
@@ -395,7 +403,7 @@ int reb_signal_read(reb_signal *out, const char *path, const reb_read_options *o
             x[i] -= m;
             if (!isfinite(x[i])) {
                 rc = reb__error(REB_EFORMAT, "%s: removing the mean %g makes sample %zu overflow", path, m,
-                                first + i);
+                                ri.first + i);
                 free(x);
                 return rc;
             }
@@ -414,6 +422,7 @@ int reb_signal_read(reb_signal *out, const char *path, const reb_read_options *o
     out->x = x;
     out->n = n;
     out->fs_hz = fs;
+    if (n_channels) *n_channels = ri.channels;
     return REB_OK;
 }
 
@@ -422,15 +431,33 @@ int reb_signal_check_mono(const char *path, const reb_read_options *opt_in)
     assert(path);
     const reb_read_options opt = opt_in ? *opt_in : reb_read_options_default();
     const reb_file_kind kind = opt.kind == REB_FILE_AUTO ? reb_file_kind_from_path(path) : opt.kind;
-    if (kind != REB_FILE_SNDFILE && kind != REB_FILE_AUTO) return REB_OK;
-    SF_INFO info;
-    memset(&info, 0, sizeof info);
-    SNDFILE *sf = sf_open(path, SFM_READ, &info);
-    if (!sf) return REB_OK; /* not audio: reb_signal_read says what it is */
-    sf_close(sf);
-    if (info.channels > 1)
-        return reb__error(REB_EINVAL, "%s has %d channels: choose one (0-based: 0 = first)", path, info.channels);
-    return REB_OK;
+    size_t nch = 1;
+    if (kind == REB_FILE_SNDFILE || kind == REB_FILE_AUTO) {
+        SF_INFO info;
+        memset(&info, 0, sizeof info);
+        SNDFILE *sf = sf_open(path, SFM_READ, &info);
+        if (!sf) return REB_OK; /* not audio: reb_signal_read says what it is */
+        sf_close(sf);
+        nch = info.channels > 0 ? (size_t)info.channels : 1;
+    } else if (kind != REB_FILE_F32 && kind != REB_FILE_F64) {
+        /* text, .mat, .npy: the channels are known once the file is parsed (a time row or column
+         * is told apart by its values) */
+        reb_signal s;
+        reb_read_options o = opt;
+        o.channel = 0;
+        o.start_s = o.length_s = 0.0;
+        o.remove_dc = 0;
+        o.resample_to_hz = 0.0;
+        int rc = reb_signal_read_channels(&s, path, &o, &nch);
+        reb_signal_free(&s);
+        if (rc != REB_OK) {
+            reb_clear_error();
+            return REB_OK; /* the read itself says what is wrong */
+        }
+    }
+    if (nch <= 1) return REB_OK;
+    return reb__error(REB_EINVAL, "%s has %zu channels: choose one with reb_read_options.channel (0-based: 0 = first)",
+                      path, nch);
 }
 
 void reb_signal_free(reb_signal *s)

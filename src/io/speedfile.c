@@ -52,7 +52,7 @@ int reb_speed_file_read(const char *path, const char *unit, double **t_s, double
             if ((scale_rpm = reb__header_unit(tab.names[c])) >= 0) col = c;
     if (unit) scale_rpm = reb__strcasecmp(unit, "rpm") == 0; /* the caller's unit wins */
     if (scale_rpm < 0) {
-        rc = reb__error(REB_EINVAL, "%s: unit unknown: give --speed-unit rpm|hz or a header naming rpm or hz", path);
+        rc = reb__error(REB_EINVAL, "%s: unit unknown: give speed_unit rpm|hz or a header naming rpm or hz", path);
         goto done;
     }
     const char *un = scale_rpm ? "rpm" : "Hz";

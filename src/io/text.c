@@ -303,7 +303,7 @@ static void reb__list_names(const reb_table *t, char *buf, size_t len)
 }
 
 int reb__read_text(const char *path, const reb_read_options *opt, double **x, size_t *n, double *fs_hz,
-                   size_t *first)
+                   reb__read_info *ri)
 {
     reb_table t;
     size_t *lines;
@@ -378,7 +378,8 @@ int reb__read_text(const char *path, const reb_read_options *opt, double **x, si
     }
     *x = y;
     *n = cnt;
-    *first = i0;
+    ri->first = i0;
+    ri->channels = opt->variable ? 1 : nc - (size_t)has_time; /* a column named is a choice made */
     y = NULL;
 done:
     free(y);

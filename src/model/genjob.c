@@ -636,16 +636,20 @@ static int record_array(reb_genjob *j, const char *key, const double *x, const d
     return REB_OK;
 }
 
-/* A reader's message with its "--fs" hint named by the key of this input (pulse_fs_hz, ...). */
-static int reader_error(int rc, const char *what, const char *fs_key)
+/* A reader's message, whose hints name the fields of reb_read_options, naming the keys of this
+ * input instead (pulse_fs_hz, pulse_variable, ...; NULL: no such key, the field stays). */
+static int reader_error(int rc, const char *what, const char *fs_key, const char *variable_key)
 {
+    const char *const from[2] = {"reb_read_options.fs_hz", "reb_read_options.variable"};
+    const char *const to[2] = {fs_key, variable_key};
     char m[512];
     snprintf(m, sizeof m, "%s", reb_last_error());
-    char *at = strstr(m, "--fs");
-    if (at) {
+    for (int i = 0; i < 2; i++) {
+        char *at = to[i] ? strstr(m, from[i]) : NULL;
+        if (!at) continue;
         char tail[512];
-        snprintf(tail, sizeof tail, "%s", at + 4);
-        snprintf(at, sizeof m - (size_t)(at - m), "%s%s", fs_key, tail);
+        snprintf(tail, sizeof tail, "%s", at + strlen(from[i]));
+        snprintf(at, sizeof m - (size_t)(at - m), "%s%s", to[i], tail);
     }
     return reb__error(rc, "%s: %s", what, m[0] ? m : reb_strerror(rc));
 }
@@ -692,7 +696,7 @@ static int read_pulse(reb_genjob *j, const reb_genjob_inputs *in)
     o.resample_to_hz = fs;
     reb_signal s;
     rc = reb_signal_read(&s, j->p.pulse_file, &o);
-    if (rc != REB_OK) return reader_error(rc, "pulse", "pulse_fs_hz");
+    if (rc != REB_OK) return reader_error(rc, "pulse", "pulse_fs_hz", "pulse_variable");
     j->pulse = s.x;
     j->n_pulse = s.n;
     return REB_OK;
@@ -716,7 +720,7 @@ static int add_background(reb_genjob *j, const reb_genjob_inputs *in)
         o.resample_to_hz = fs;
         reb_signal s;
         rc = reb_signal_read(&s, j->p.background_file, &o);
-        if (rc != REB_OK) return reader_error(rc, "background", "background_fs_hz");
+        if (rc != REB_OK) return reader_error(rc, "background", "background_fs_hz", NULL);
         bg = s.x;
         n = s.n;
     } else return REB_OK;

@@ -25,6 +25,7 @@ reb_pulse_select_config reb_pulse_select_config_default(double fs_hz)
     c.length_s = 0.0;
     c.keep_dc = 0;
     c.exp_end = 1.0;
+    c.min_fraction = 0.5;
     return c;
 }
 
@@ -111,6 +112,8 @@ int reb_pulse_select(const double *x, size_t n, const double *force, const reb_p
         return reb__error(REB_EINVAL, "pulse select: exp_end %g must lie in (0, 1]", c->exp_end);
     if (c->adc_bits != 0 && (c->adc_bits < 2 || c->adc_bits > 32))
         return reb__error(REB_EINVAL, "pulse select: adc_bits %u outside 2 .. 32", c->adc_bits);
+    if (!(c->min_fraction >= 0.0 && c->min_fraction <= 1.0))
+        return reb__error(REB_EINVAL, "pulse select: min_fraction %g must lie in [0, 1]", c->min_fraction);
     if (c->adc_bits && c->hits.full_scale > 0.0)
         return reb__error(REB_EINVAL, "pulse select: give either full_scale or adc_bits, not both");
     reb_hit_config hc = c->hits;
@@ -139,6 +142,8 @@ int reb_pulse_select(const double *x, size_t n, const double *force, const reb_p
         rc = reb_pulse_exp_window(out->pulse, out->n_pulse, force || from >= out->n_pulse ? 0 : from, c->exp_end);
         if (rc != REB_OK) goto fail;
     }
+    if (h->fraction < c->min_fraction) out->warnings |= REB_PULSE_WARN_LOW_RANGE;
+    if (!h->decayed && c->length_s == 0.0) out->warnings |= REB_PULSE_WARN_NOT_DECAYED;
     return REB_OK;
 fail:
     reb_pulse_selection_free(out);
@@ -192,7 +197,7 @@ int reb_pulse_inspect(const double *x, size_t n, double fs_hz, const reb_pulse_i
         if (!(isfinite(len) && len > 0.0))
             return reb__error(REB_EINVAL, "pulse inspect: length %g is not a positive length in s", len);
         if ((size_t)llround(len * fs_hz) > n)
-            return reb__error(REB_ERANGE, "the pulse is %.6g s, shorter than the requested length %.6g s",
+            return reb__error(REB_ERANGE, "lengths_s: the pulse is %.6g s, shorter than the requested length %.6g s",
                               (double)n / fs_hz, len);
         if ((size_t)llround(len * fs_hz) < 2)
             return reb__error(REB_EINVAL, "pulse inspect: length %g s is shorter than two samples", len);

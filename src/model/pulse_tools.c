@@ -268,7 +268,7 @@ int reb_hits_find(const double *x, size_t n, const reb_hit_config *cfg, reb_hit 
         next_allowed = j + refractory > i + 1 ? j + refractory : i + 1;
     }
     if (count == 0) {
-        rc = reb__error(REB_ENODATA, "no hit found: nothing rises %g dB above the noise floor %.3g",
+        rc = reb__error(REB_ENODATA, "no hit found: nothing rises %g dB above the noise floor %.3g (threshold_db)",
                         cfg->threshold_db, floor);
         goto out;
     }
@@ -326,11 +326,11 @@ int reb_pulse_cut(const double *x, size_t n, double fs_hz, const reb_hit *h, dou
         if (len == 0) len = 1;
         if (start + len > n)
             return reb__error(REB_ERANGE,
-                              "the recording holds %.6g s from the pulse start at %.6g s, shorter than the "
-                              "requested %.6g s",
+                              "length_s: the recording holds %.6g s from the pulse start at %.6g s, shorter than "
+                              "the requested %.6g s",
                               (double)(n - start) / fs_hz, (double)start / fs_hz, length_s);
         if (start + len > h->end)
-            return reb__error(REB_ERANGE, "a pulse of %.6g s from %.6g s runs into the next hit at %.6g s",
+            return reb__error(REB_ERANGE, "length_s: a pulse of %.6g s from %.6g s runs into the next hit at %.6g s",
                               length_s, (double)start / fs_hz, (double)h->end / fs_hz);
     } else {
         size_t stop = h->onset + (size_t)llround(h->decay_s * fs_hz);
