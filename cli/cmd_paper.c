@@ -743,6 +743,13 @@ static void fig_spectrum(paper *P, const data *D)
         return;
     }
     for (size_t k = 0; k < nm; k++) mask_c[k] = smear * mk->columns[0].x[k];
+    /* the zoom: the pulse's dominant resonance as the mask sees it (the library's mask_peak_*), its
+     * -10 dB extent widened twice on each side, at least +/- 10 mask bins */
+    const double ext = R->mask_peak_hi_hz - R->mask_peak_lo_hz, half = fmax(1.5 * ext + df_mask, 10.0 * df_mask);
+    const double z0 = fmax(0.0, R->mask_peak_hz - half), z1 = fmin(0.5 * P->pa->fs_hz, R->mask_peak_hz + half);
+    char ztitle[160];
+    snprintf(ztitle, sizeof ztitle, "around the dominant resonance, %.0f Hz (the mask's largest bin; series as above)",
+             R->mask_peak_hz);
     reb_figure *f = cli_plot_figure(&P->plot, 2, 950, "Fig. 14 - Full-resolution spectrum and the single-pulse mask");
     if (f) {
         char lab[128], lab2[128];
@@ -751,7 +758,7 @@ static void fig_spectrum(paper *P, const data *D)
         for (size_t k = 0; k < 2; k++) {
             reb_panel *p = reb_figure_panel(f, k);
             cli_panel_spectrum(&P->plot, p, sp->columns[0].x, sp->n, df, "hybrid signal",
-                               k == 0 ? "whole band, 1 Hz bins (no window)" : "around the dominant resonance (series as above)",
+                               k == 0 ? "whole band, 1 Hz bins (no window)" : ztitle,
                                P->yl_db, REB_STYLE_LINE);
             reb_series_opts o = cli_plot_opts(lab, 3, REB_STYLE_LINE_MARKERS);
             o.marker_scale = 0.7;
@@ -759,7 +766,7 @@ static void fig_spectrum(paper *P, const data *D)
             o = cli_plot_opts(lab2, 1, REB_STYLE_LINE);
             o.dashed = 1;
             cli_plot_ck(&P->plot, reb_panel_add_series_uniform(p, 0.0, df_mask, mask_c, nm, &o), "series");
-            if (k == 1) cli_plot_ck(&P->plot, reb_panel_set_xlim(p, 1000.0, 2800.0), "xlim");
+            if (k == 1) cli_plot_ck(&P->plot, reb_panel_set_xlim(p, z0, z1), "xlim");
             /* the zoom's legend would sit on the resonance it zooms into; the top one serves both */
             if (k == 1) cli_plot_ck(&P->plot, reb_panel_set_legend(p, REB_LEGEND_NONE), "legend");
         }
@@ -771,8 +778,9 @@ static void fig_spectrum(paper *P, const data *D)
              "a single pulse trimmed to the mean impact period (resolution %.1f Hz). A strictly periodic train "
              "would put lines on the mask at multiples of %.1f Hz; the speed fluctuation smears them into a "
              "continuum that follows the mask shape at the level of the same power spread over the bins "
-             "between lines (dashed).",
-             df, df_mask, df_mask);
+             "between lines (dashed). The lower panel zooms on the pulse's dominant resonance, the mask's largest "
+             "bin at %.0f Hz: %.0f to %.0f Hz.",
+             df, df_mask, df_mask, R->mask_peak_hz, z0, z1);
     save_fig(P, f, 14, "fig14_spectrum_mask", cap);
 }
 

@@ -101,6 +101,21 @@ ok = (abs(float(v["mask_resolution_hz"]) - s["mask"]["resolution_hz"]) < 5e-4
 sys.exit(0 if ok else 1)
 PYEOF
 
+# Fig. 14's zoom (its caption: "zooms on ... at F Hz: LO to HI Hz") holds every frequency given
+zoom_has() { # DIR HZ...
+    d="$1"; shift
+    python3 - "$d/report.md" "$@" <<'PYEOF'
+import re, sys
+m = re.search(r"zooms on the pulse's dominant resonance, the mask's largest bin at ([0-9.]+) Hz: ([0-9.]+) to ([0-9.]+) Hz",
+              open(sys.argv[1]).read())
+sys.exit(0 if m and all(float(m.group(2)) <= float(f) <= float(m.group(3)) for f in sys.argv[2:]) else 1)
+PYEOF
+}
+# the built-in pulse's dominant mode, 1.85 kHz, is the zoom's (summary.json: the mask's peak)
+zoom_has "$out" 1850 && ! zoom_has "$out" 6300 || bad "Fig. 14 zoom is not on the built-in pulse's 1.85 kHz mode"
+python3 -c 'import json,sys; m=json.load(open(sys.argv[1]))["mask"]; sys.exit(0 if 1700 < m["peak_hz"] < 2000 and m["peak_band_hz"][0] <= m["peak_hz"] <= m["peak_band_hz"][1] else 1)' \
+    "$out/summary.json" || bad "summary.json mask peak"
+
 # 2. determinism: the same seed gives the same report and figures
 "$cli" paper -o "$tmp/again" >/dev/null 2>&1 || bad "second run failed"
 cmp -s "$out/report.md" "$tmp/again/report.md" || bad "report.md differs between two runs"
@@ -181,6 +196,9 @@ if [ -f "$npy" ] && [ -f "$rec" ]; then
     [ -e "$tmp/npy" ] && bad "multi-row .npy refused but $tmp/npy written"
     "$cli" paper -o "$tmp/npy1" --recording "$npy" --channel 1 >/dev/null 2>"$tmp/e" || bad "--channel 1: $(cat "$tmp/e")"
     [ -s "$tmp/e" ] && bad "--channel 1 (the response) warned: $(cat "$tmp/e")"
+    # issue 10 item 5: Fig. 14 zooms on the real pulse's dominant resonance (the 3.67 and 4.13 kHz
+    # modes of the pyFRF structure, PROVENANCE.md), not on a fixed 1000-2800 Hz
+    zoom_has "$tmp/npy1" 3669 4128 && ! zoom_has "$tmp/npy1" 1850 || bad "Fig. 14 zoom misses the 3.7/4.1 kHz modes"
     "$cli" paper -o "$tmp/npy0" --recording "$npy" --channel 0 >/dev/null 2>"$tmp/e" || bad "--channel 0: $(cat "$tmp/e")"
     grep -q "^rebsim paper: warning: base pulse: the chosen hit 1 uses 11.7 % of the range" "$tmp/e" \
         || bad "the force row is not warned about: $(cat "$tmp/e")"

@@ -282,6 +282,9 @@ typedef struct {
     double mask_period_s, mask_resolution_hz;
     const char *mask_period_source; /* "impacts", "fault frequency", "given" */
     size_t mask_samples;     /* round(period fs_hz): the pulse's trimmed length */
+    /* the dominant resonance as the mask sees it: its largest bin above DC, and the run of bins
+     * around it within 10 dB of it (the resonance's extent at the mask's resolution) */
+    double mask_peak_hz, mask_peak_lo_hz, mask_peak_hi_hz;
     reb_mask_report mask;
     size_t n_sets;
     const reb_pipeline_set *sets;

@@ -639,6 +639,21 @@ static int reb__step_markers(reb_pipeline *p, const reb_pipeline_input *in)
 
 /* ---- step 2-3: the time record ---- */
 
+/* The mask's dominant resonance (report fields mask_peak_*): the largest bin above DC and the
+ * contiguous bins around it within 10 dB of it. */
+static void reb__mask_peak(const double *mask, size_t nm, double dfm, reb_pipeline_report *R)
+{
+    size_t k = nm > 1 ? 1 : 0, lo, hi;
+    for (size_t i = 1; i < nm; i++)
+        if (mask[i] > mask[k]) k = i;
+    const double thr = mask[k] * pow(10.0, -10.0 / 20.0);
+    for (lo = k; lo > 1 && mask[lo - 1] >= thr; lo--) {}
+    for (hi = k; hi + 1 < nm && mask[hi + 1] >= thr; hi++) {}
+    R->mask_peak_hz = (double)k * dfm;
+    R->mask_peak_lo_hz = (double)lo * dfm;
+    R->mask_peak_hi_hz = (double)hi * dfm;
+}
+
 /* Fault lines of an envelope spectrum amp[nb] (bin df Hz), each with its sharpness. */
 static int reb__lines(reb_pipeline *p, const double *amp, size_t nb, double df)
 {
@@ -749,6 +764,7 @@ static int reb__step_time(reb_pipeline *p, const reb_pipeline_input *in, reb__en
                                        "the signal's spectrum summed into its bins", nm, "f_hz", "Hz", NULL, 0.0, dfm, 2, c};
                 rc = reb__table(p, &t);
             }
+            if (rc == REB_OK) reb__mask_peak(mask, nm, dfm, R);
             free(mask);
             free(binned);
             if (rc) return rc == REB_ENOMEM && !reb_last_error()[0] ? reb__error(rc, "out of memory (mask)")
@@ -1128,6 +1144,11 @@ static json_t *reb__summary(const reb_pipeline *p, json_t *js)
         reb__jset(m, "period_source", json_string(R->mask_period_source));
         reb__jset(m, "samples", json_integer((json_int_t)R->mask_samples));
         reb__jset(m, "resolution_hz", reb__jnum(R->mask_resolution_hz));
+        reb__jset(m, "peak_hz", reb__jnum(R->mask_peak_hz));
+        json_t *pb = json_array();
+        json_array_append_new(pb, reb__jnum(R->mask_peak_lo_hz));
+        json_array_append_new(pb, reb__jnum(R->mask_peak_hi_hz));
+        reb__jset(m, "peak_band_hz", pb);
         reb__jset(m, "bins_compared", json_integer((json_int_t)R->mask.n_compared));
         reb__jset(m, "bands", json_integer((json_int_t)R->mask.n_bands_found));
         reb__jset(m, "offset_db", reb__jnum(R->mask.offset_db));
