@@ -3,6 +3,7 @@
 #include "cli.h"
 
 #include <errno.h>
+#include <jansson.h>
 #include <math.h>
 #include <signal.h>
 #include <stdarg.h>
@@ -167,6 +168,59 @@ size_t cli_pulse_warnings(const reb_pulse_selection *s, double fs_hz, char text[
                  s->chosen + 1, s->chosen + 1 < s->n_hits ? "the next hit" : "the end of the recording",
                  (double)h->end / fs_hz, (double)s->n_pulse / fs_hz);
     return k;
+}
+
+static void copy_str(char *dst, size_t cap, const char *src) { snprintf(dst, cap, "%s", src ? src : ""); }
+
+int cli_folder_load(const char *cmd, const char *dir, cli_folder *f)
+{
+    memset(f, 0, sizeof *f);
+    f->order = NAN;
+    char meta_path[4200];
+    snprintf(meta_path, sizeof meta_path, "%s/meta.json", dir);
+    json_error_t jerr;
+    json_t *meta = json_load_file(meta_path, 0, &jerr);
+    if (!meta) {
+        cli_error(cmd, "%s: not a generate folder (meta.json: %s)", dir, jerr.text);
+        return -1;
+    }
+    const char *keys[4] = {"signal", "marker", "speed", "impacts"};
+    const char *defaults[4] = {"signal.wav", "marker.wav", "speed.wav", "impacts.csv"};
+    char *dst[4] = {f->signal, f->marker, f->speed, f->impacts};
+    json_t *files = json_object_get(meta, "files");
+    for (int i = 0; i < 4; i++) {
+        const char *name = json_string_value(json_object_get(files, keys[i]));
+        snprintf(dst[i], sizeof f->signal, "%s/%s", dir, name ? name : defaults[i]);
+    }
+    json_t *par = json_object_get(meta, "parameters");
+    json_t *ord = json_object_get(par, "order");
+    if (json_is_number(ord)) f->order = json_number_value(ord);
+    copy_str(f->fault, sizeof f->fault, json_string_value(json_object_get(par, "fault")));
+    const char *src = json_string_value(json_object_get(json_object_get(meta, "pulse"), "source"));
+    f->builtin_pulse = src && strcmp(src, "builtin") == 0;
+    /* generate --pulse FILE: the file, as the generator read it (cut, DC, rate), checked by SHA-256 */
+    if (src && strcmp(src, "file") == 0) {
+        json_t *in = json_object_get(json_object_get(meta, "inputs"), "pulse_file");
+        copy_str(f->pulse_path, sizeof f->pulse_path, json_string_value(json_object_get(in, "path")));
+        copy_str(f->pulse_sha, sizeof f->pulse_sha, json_string_value(json_object_get(in, "sha256")));
+        copy_str(f->pulse_variable, sizeof f->pulse_variable, json_string_value(json_object_get(par, "pulse_variable")));
+        f->pulse_fs = json_number_value(json_object_get(par, "pulse_fs_hz"));
+        f->pulse_start = json_number_value(json_object_get(par, "pulse_start_s"));
+        f->pulse_length = json_number_value(json_object_get(par, "pulse_length_s"));
+        f->pulse_dc = (int)json_integer_value(json_object_get(par, "pulse_remove_dc"));
+        f->file_pulse = f->pulse_path[0] != '\0';
+    }
+    json_decref(meta);
+    return 0;
+}
+
+const char *cli_fault_line_name(const char *kind, const char *other)
+{
+    static const char *const kinds[] = {"outer", "inner", "ball", "ball2", "cage"};
+    static const char *const names[] = {"BPFO", "BPFI", "BSF", "2xBSF", "FTF"};
+    for (size_t i = 0; kind && i < sizeof kinds / sizeof *kinds; i++)
+        if (strcmp(kind, kinds[i]) == 0) return names[i];
+    return other;
 }
 
 int cli_parse_double(const char *cmd, const char *opt, const char *s, double *out)
