@@ -32,11 +32,20 @@ pycheck "$S" 's["fault_order"] == 4.88' || bad "order not taken from meta.json"
 pycheck "$S" 's["marker_sets"]["pregenerated"]["markers"] == 82' || bad "pre-generated marker count"
 pycheck "$S" 's["marker_sets"]["shaft"]["markers"] == 16' || bad "shaft marker count"
 pycheck "$S" 'abs(s["marker_sets"]["bearing"]["markers"] - 80) <= 2' || bad "bearing marker count"
-# the paper's conclusion: pre-generated markers give the sharpest fault order line
+# the paper's conclusion: pre-generated markers keep the fault order's harmonics sharp, the
+# reconstructed ones smear them more with each harmonic (mean over 3x-5x at least 0.15 lower;
+# with the FRF amplitude law of the built-in pulse the 1x lines of all three sets lie near the
+# 0.95 its sidebands allow, so 1x alone does not rank them: tests/test_order.c)
 pycheck "$S" 'abs(s["marker_sets"]["pregenerated"]["fault_orders"][0]["peak_order"] - 4.88) <= s["marker_sets"]["pregenerated"]["order_bin"]' \
     || bad "pre-generated peak not at 4.88"
-pycheck "$S" 'all(s["marker_sets"]["pregenerated"]["fault_orders"][0]["sharpness"] > s["marker_sets"][k]["fault_orders"][0]["sharpness"] for k in ("shaft", "bearing")) and s["marker_sets"]["pregenerated"]["fault_orders"][0]["sharpness"] > s["envelope"]["fault_lines"][0]["sharpness"]' \
-    || bad "pre-generated markers not the sharpest"
+pycheck "$S" 'all(len(s["marker_sets"][k]["fault_orders"]) == 5 and all(L["above_floor"] for L in s["marker_sets"][k]["fault_orders"]) for k in ("pregenerated", "shaft", "bearing"))' \
+    || bad "not five harmonics above the noise floor per marker set"
+pycheck "$S" 'all(sum(L["sharpness"] for L in s["marker_sets"][k]["fault_orders"][2:5]) / 3 < sum(L["sharpness"] for L in s["marker_sets"]["pregenerated"]["fault_orders"][2:5]) / 3 - 0.15 for k in ("shaft", "bearing")) and s["marker_sets"]["pregenerated"]["fault_orders"][0]["sharpness"] > s["envelope"]["fault_lines"][0]["sharpness"] + 0.2' \
+    || bad "reconstructed markers not smeared at 3x-5x"
+# the smeared Hz envelope line does not stand above its noise floor: flagged, and said on stderr
+pycheck "$S" 's["envelope"]["fault_lines"][0]["above_floor"] is False and any("envelope spectrum: no fault line at 1x" in n for n in s["notes"])' \
+    || bad "Hz envelope line not flagged below the noise floor"
+grep -q "note: envelope spectrum: no fault line at 1x" "$tmp/e" || bad "the noise-floor note is not on stderr"
 # pre-generated markers are the rounded impact starts: within half a sample of the impact times
 pycheck "$S" 's["marker_sets"]["pregenerated"]["timing_max_error_s"] <= 0.5 / 25000 + 1e-12' || bad "pre-generated timing"
 pycheck "$S" 's["mask"]["correlation_db"] > 0.9' || bad "mask correlation"

@@ -8,6 +8,7 @@
 #include <cmocka.h>
 
 #include <gsl/gsl_interp.h>
+#include <gsl/gsl_randist.h>
 #include <gsl/gsl_rng.h>
 #include <math.h>
 #include <stdlib.h>
@@ -230,8 +231,53 @@ static void test_sharpness(void **state)
     /* 11 bins in 4.75..5.25: energy 10 + 4, of which 1 + 4 + 1 within one bin of the peak. */
     assert_true(fabs(sh.sharpness - 6.0 / 14.0) < 1e-12);
     assert_true(fabs(sh.peak_to_mean - 2.0 / (12.0 / 11.0)) < 1e-12);
+    /* the floor: median of the flanks 4.0..4.75 and 5.25..6.0 (30 bins of 1.0), 11 band bins */
+    assert_int_equal(sh.floor_bins, 30);
+    assert_int_equal(sh.band_bins, 11);
+    assert_true(sh.floor == 1.0);
+    /* threshold: P_fa(t) = 0.01 for M = 11 band bins, floor the 15th of 30 flank bins (order.h),
+     * solved by scipy (integrate.quad of stats.beta(15, 16).pdf(u) (1 - (1 - (1 - u)^(t^2))^11),
+     * optimize.brentq): 3.6305207262649883; M = 501, m = 1500: 3.9660095236201345 */
+    assert_true(fabs(sh.floor_threshold - 3.6305207262649883) < 1e-6);
+    assert_false(sh.above_floor); /* 2.0 < 3.63 x 1.0 */
+    amp[100] = 3.7;
+    assert_int_equal(reb_sharpness_measure(amp, 200, 0.05, 5.0, 0.25, 0.05, &sh), REB_OK);
+    assert_true(sh.above_floor);
     assert_int_equal(reb_sharpness_measure(amp, 200, 0.0, 5.0, 0.25, 0.05, &sh), REB_EINVAL);
     assert_int_equal(reb_sharpness_measure(amp, 200, 0.05, 50.0, 0.25, 0.05, &sh), REB_ENODATA);
+}
+
+/* The noise-floor flag on noise alone: amplitudes of complex Gaussian noise (Rayleigh), 20000
+ * bands of 9 and of 501 bins with flanks of 24 and 1500 bins. The threshold accounts for the
+ * floor being estimated from the flanks, so a band's largest bin passes it with probability 0.01:
+ * the rate must lie within 0.7 .. 1.35 % (5 binomial sigma of 20000 trials at 1 %: 0.07 % each;
+ * measured 1.18 % and 1.04 %). */
+static void test_sharpness_floor_noise(void **state)
+{
+    (void)state;
+    gsl_rng *r = gsl_rng_alloc(gsl_rng_mt19937);
+    assert_non_null(r);
+    gsl_rng_set(r, 7);
+    const size_t widths[2] = {4, 250}; /* half band in bins: 9 and 501 band bins */
+    for (size_t w = 0; w < 2; w++) {
+        const size_t hb = widths[w], nb = 10 * hb + 10;
+        double *amp = test_calloc_d(nb);
+        size_t pass = 0, trials = 20000;
+        for (size_t t = 0; t < trials; t++) {
+            for (size_t k = 0; k < nb; k++) amp[k] = hypot(gsl_ran_gaussian(r, 1.0), gsl_ran_gaussian(r, 1.0));
+            reb_sharpness sh;
+            assert_int_equal(reb_sharpness_measure(amp, nb, 1.0, (double)(nb / 2), (double)hb, 1.0, &sh), REB_OK);
+            assert_int_equal(sh.band_bins, 2 * hb + 1);
+            assert_int_equal(sh.floor_bins, 6 * hb);
+            if (hb == 250) assert_true(fabs(sh.floor_threshold - 3.9660095236201345) < 1e-6);
+            pass += (size_t)sh.above_floor;
+        }
+        const double rate = (double)pass / (double)trials;
+        print_message("band of %zu bins: %.2f %% of noise bands above the floor\n", 2 * hb + 1, 100.0 * rate);
+        if (!(rate > 0.007 && rate < 0.0135)) fail_msg("false-alarm rate %.4f for %zu bins", rate, 2 * hb + 1);
+        free(amp);
+    }
+    gsl_rng_free(r);
 }
 
 /* A constant-speed AM signal with exact shaft markers: the envelope order spectrum has its line
@@ -337,17 +383,21 @@ static void test_invalid(void **state)
  * with the built-in base pulse. Envelope order spectra from pre-generated markers (order 4.88: one
  * cycle per impact), reconstructed shaft markers (order 1) and reconstructed bearing markers
  * (order 4.88), and the frequency-domain envelope spectrum. Sharpness as order.h: +/- 0.25 order
- * band, +/- 1 bin peak. */
+ * band, +/- 1 bin peak. The smearing by the markers is measured at constant amplitude
+ * (REB_AMP_NONE); the FRF amplitude law, which the built-in pulse's 20 Hz mount mode makes vary
+ * from 0.6 to 1.5 over the speed range, adds the same sidebands to every line of every set
+ * (test_generated_frf_sidebands). */
 typedef struct {
     double *signal, *marker, *speed;
     reb_impact *imp;
     size_t n, n_imp;
 } gen_run;
 
-static void generate(uint64_t seed, gen_run *g)
+static void generate(uint64_t seed, reb_amp_mode amp, gen_run *g)
 {
     reb_gen_config cfg = reb_gen_config_default();
     cfg.impacts.seed = seed;
+    cfg.amp = amp;
     double *pulse = NULL;
     size_t np = 0;
     assert_int_equal(reb_pulse_builtin(cfg.fs_hz, &pulse, &np), REB_OK);
@@ -372,8 +422,9 @@ static void gen_free(gen_run *g)
     free(g->imp);
 }
 
-static double order_sharpness(const gen_run *g, const double *t, size_t m, double order,
-                              double shaft_hz, double *peak_order, double *df_out)
+/* Sharpness of the envelope order spectrum's fault line h x 4.88 for h = 1 .. n_h (sh[h - 1]). */
+static void order_sharpness_h(const gen_run *g, const double *t, size_t m, double order, double shaft_hz,
+                              size_t n_h, double *sh_out, double *peak_order, double *df_out)
 {
     reb_order_config oc = reb_order_config_default(25000.0, order, shaft_hz);
     oc.resample.samples_per_cycle = (size_t)ceil(2048.0 / order); /* >= 25 kHz equivalent */
@@ -382,13 +433,30 @@ static double order_sharpness(const gen_run *g, const double *t, size_t m, doubl
     size_t nb = reb_order_spectrum_len(o);
     double *amp = test_calloc_d(nb), df = reb_order_df(o);
     assert_int_equal(reb_order_execute(o, g->signal, NULL, NULL, amp), REB_OK);
-    reb_sharpness sh;
-    assert_int_equal(reb_sharpness_measure(amp, nb, df, 4.88, 0.25, df, &sh), REB_OK);
-    if (peak_order) *peak_order = sh.f_peak;
+    for (size_t h = 1; h <= n_h; h++) {
+        reb_sharpness sh;
+        assert_int_equal(reb_sharpness_measure(amp, nb, df, 4.88 * (double)h, 0.25, df, &sh), REB_OK);
+        sh_out[h - 1] = sh.sharpness;
+        if (h == 1 && peak_order) *peak_order = sh.f_peak;
+    }
     if (df_out) *df_out = df;
     reb_order_destroy(o);
     free(amp);
-    return sh.sharpness;
+}
+
+static double order_sharpness(const gen_run *g, const double *t, size_t m, double order,
+                              double shaft_hz, double *peak_order, double *df_out)
+{
+    double s;
+    order_sharpness_h(g, t, m, order, shaft_hz, 1, &s, peak_order, df_out);
+    return s;
+}
+
+static double mean_speed(const gen_run *g)
+{
+    double mean_hz = 0.0;
+    for (size_t i = 0; i < g->n; i++) mean_hz += g->speed[i];
+    return mean_hz / (double)g->n;
 }
 
 static void test_generated_markers_and_sharpness(void **state)
@@ -397,7 +465,7 @@ static void test_generated_markers_and_sharpness(void **state)
     const uint64_t seeds[] = {1, 2, 3, 4, 5};
     for (size_t si = 0; si < 5; si++) {
         gen_run g;
-        generate(seeds[si], &g);
+        generate(seeds[si], REB_AMP_NONE, &g);
         const double fs = 25000.0;
         double *tp = test_calloc_d(g.n_imp + 1), ts[64], tb[256];
         size_t mp = 0, ms = 0, mb = 0;
@@ -425,9 +493,7 @@ static void test_generated_markers_and_sharpness(void **state)
         }
         reb_speed_destroy(prof);
 
-        double mean_hz = 0.0;
-        for (size_t i = 0; i < g.n; i++) mean_hz += g.speed[i];
-        mean_hz /= (double)g.n;
+        const double mean_hz = mean_speed(&g);
         double pk, df;
         double s_pre = order_sharpness(&g, tp, mp, 4.88, mean_hz, &pk, &df);
         double s_shaft = order_sharpness(&g, ts, ms, 1.0, mean_hz, NULL, NULL);
@@ -464,6 +530,76 @@ static void test_generated_markers_and_sharpness(void **state)
     }
 }
 
+/* The FRF amplitude law (the built-in pulse, REB_AMP_FRF): impact i is scaled by a_i = H(f_i) /
+ * H(f_mean), 0.6 .. 1.5 here. With pre-generated markers the angle-domain envelope is, cycle by
+ * cycle, a_i times one shape, so every harmonic h of the fault order carries the sidebands of the
+ * sequence a_i: the line at bin h C (C cycles) and at h C + k the DFT of a_i at k. Its sharpness is
+ * then S_AM = sum_{|k| <= 1} |A_k|^2 / sum_{|k| <= K} |A_k|^2, K = floor(0.25 C / 4.88) bins, the
+ * same at every harmonic: computed here from the generator's own amplitudes (ground truth). The
+ * reconstructed markers' errors add a smearing that grows with the harmonic number (Sec. 3.2.5:
+ * "clearly smeared"), visible at 3x-5x where the AM alone leaves the pre-generated line as sharp as
+ * at 1x. Measured over seeds 1-5: pre-generated within 0.012 of S_AM (0.949-0.950) at every
+ * harmonic - the rest is the spreading seen without the AM, each pulse's shape stretched to its
+ * own cycle - so within 0.02 is asserted; the reconstructed sets' mean over 3x-5x lies 0.2-0.6
+ * below the pre-generated one, 0.15 is asserted. */
+static void test_generated_frf_sidebands(void **state)
+{
+    (void)state;
+    enum { H = 5 };
+    for (uint64_t seed = 1; seed <= 5; seed++) {
+        gen_run g;
+        generate(seed, REB_AMP_FRF, &g);
+        const double fs = 25000.0, mean_hz = mean_speed(&g);
+        double *tp = test_calloc_d(g.n_imp + 1), ts[64], tb[256];
+        size_t mp = 0, ms = 0, mb = 0;
+        assert_int_equal(reb_markers_from_array(g.marker, g.n, fs, tp, g.n_imp + 1, &mp), REB_OK);
+        reb_recon_config rs = reb_recon_config_default(fs, 1.0), rb = reb_recon_config_default(fs, 4.88);
+        assert_int_equal(reb_markers_reconstruct(&rs, g.speed, g.n, NULL, ts, 64, &ms), REB_OK);
+        assert_int_equal(reb_markers_reconstruct(&rb, g.speed, g.n, NULL, tb, 256, &mb), REB_OK);
+        double s_pre[H], s_shaft[H], s_bear[H];
+        order_sharpness_h(&g, tp, mp, 4.88, mean_hz, H, s_pre, NULL, NULL);
+        order_sharpness_h(&g, ts, ms, 1.0, mean_hz, H, s_shaft, NULL, NULL);
+        order_sharpness_h(&g, tb, mb, 4.88, mean_hz, H, s_bear, NULL, NULL);
+        /* S_AM from the amplitudes of the C = mp - 1 cycles (the impacts starting them) */
+        const size_t C = mp - 1, K = (size_t)floor(0.25 * (double)C / 4.88 + 1e-9);
+        double amin = INFINITY, amax = -INFINITY, e_in = 0.0, e_band = 0.0;
+        for (size_t i = 0; i < C; i++) {
+            amin = fmin(amin, g.imp[i].amplitude);
+            amax = fmax(amax, g.imp[i].amplitude);
+        }
+        for (long k = -(long)K; k <= (long)K; k++) {
+            double re = 0.0, im = 0.0;
+            for (size_t i = 0; i < C; i++) {
+                const double ph = -2.0 * PI * (double)k * (double)i / (double)C;
+                re += g.imp[i].amplitude * cos(ph);
+                im += g.imp[i].amplitude * sin(ph);
+            }
+            e_band += re * re + im * im;
+            if (labs(k) <= 1) e_in += re * re + im * im;
+        }
+        const double s_am = e_in / e_band;
+        print_message("seed %llu: a_i %.3f .. %.3f, S_AM %.4f\n", (unsigned long long)seed, amin, amax, s_am);
+        if (!(amin < 0.7 && amax > 1.3)) fail_msg("seed %llu: the FRF law hardly varies", (unsigned long long)seed);
+        double pre_hi = 0.0, shaft_hi = 0.0, bear_hi = 0.0;
+        for (size_t h = 0; h < H; h++) {
+            print_message("  %zux: pre %.3f shaft %.3f bearing %.3f\n", h + 1, s_pre[h], s_shaft[h], s_bear[h]);
+            if (fabs(s_pre[h] - s_am) > 0.02)
+                fail_msg("seed %llu %zux: pre-generated %.4f, the AM allows %.4f", (unsigned long long)seed, h + 1,
+                         s_pre[h], s_am);
+            if (h >= 2) {
+                pre_hi += s_pre[h] / 3.0;
+                shaft_hi += s_shaft[h] / 3.0;
+                bear_hi += s_bear[h] / 3.0;
+            }
+        }
+        if (!(shaft_hi < pre_hi - 0.15 && bear_hi < pre_hi - 0.15))
+            fail_msg("seed %llu: 3x-5x mean sharpness pre %.3f shaft %.3f bearing %.3f: reconstructed not smeared",
+                     (unsigned long long)seed, pre_hi, shaft_hi, bear_hi);
+        free(tp);
+        gen_free(&g);
+    }
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -475,6 +611,8 @@ int main(void)
         cmocka_unit_test(test_order_envelope_am),
         cmocka_unit_test(test_invalid),
         cmocka_unit_test(test_generated_markers_and_sharpness),
+        cmocka_unit_test(test_generated_frf_sidebands),
+        cmocka_unit_test(test_sharpness_floor_noise),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

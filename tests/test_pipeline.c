@@ -16,6 +16,9 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include <gsl/gsl_randist.h>
+#include <gsl/gsl_rng.h>
+
 #include "rebsim/analysis.h"
 #include "rebsim/core.h"
 #include "rebsim/error.h"
@@ -136,18 +139,42 @@ static void test_reference_case(void **state)
     assert_int_equal(sh->cycles_used, 15);
     assert_int_equal(be->cycles_used, 80);
     /* the order line at 4.88 with pre-generated markers, on a bin (81 cycles of 1/4.88 rev) */
-    assert_true(pre->n_fault_orders == 3);
+    assert_true(pre->n_fault_orders == 5 && sh->n_fault_orders == 5 && be->n_fault_orders == 5); /* 1x-5x */
     assert_near(pre->fault_orders[0].peak, 4.88, 1e-9);
     assert_near(pre->order_bin, 4.88 / 81.0, 1e-12);
     for (size_t k = 0; k < R->n_sets; k++) assert_true(fabs(R->sets[k].fault_orders[0].peak - 4.88) <= R->sets[k].order_bin);
-    /* the paper's conclusion: pre-generated markers give the sharpest line, every order-tracked
-     * line is sharper than the Hz envelope spectrum's; the leaked energy 1 - sharpness is at
-     * least 10 times smaller with pre-generated markers than with the next best */
-    const double s_pre = pre->fault_orders[0].sharpness, s_sh = sh->fault_orders[0].sharpness,
-                 s_be = be->fault_orders[0].sharpness, s_hz = R->envelope.lines[0].sharpness;
-    print_message("sharpness: pre-generated %.4f, shaft %.4f, bearing %.4f, Hz envelope %.4f\n", s_pre, s_sh, s_be, s_hz);
-    assert_true(s_pre > s_sh && s_pre > s_be && fmin(s_sh, s_be) > s_hz + 0.2);
-    assert_true(10.0 * (1.0 - s_pre) < 1.0 - fmax(s_sh, s_be));
+    /* the paper's conclusion (Sec. 3.2.5), harmonic by harmonic: every order-tracked fundamental
+     * is sharper than the Hz envelope spectrum's; with pre-generated markers every harmonic 1x-5x
+     * keeps the sharpness the FRF amplitude law leaves it (0.94-0.95: its sidebands, test_order
+     * test_generated_frf_sidebands), while the reconstructed markers smear more with each
+     * harmonic: their mean over 3x-5x lies 0.15 or more below the pre-generated one (0.2-0.6 over
+     * seeds 1-5 in test_order). Every line is above the band's noise floor. */
+    const double s_hz = R->envelope.lines[0].sharpness;
+    double hi[3] = {0, 0, 0};
+    const reb_pipeline_set *S3[3] = {pre, sh, be};
+    for (size_t k = 0; k < 3; k++) {
+        print_message("sharpness %-12s:", S3[k]->label);
+        for (size_t h = 0; h < 5; h++) {
+            const reb_pipeline_line *L = &S3[k]->fault_orders[h];
+            print_message(" %zux %.3f", h + 1, L->sharpness);
+            assert_true(L->above_floor && L->peak_amplitude >= L->floor_threshold * L->noise_floor);
+            if (h >= 2) hi[k] += L->sharpness / 3.0;
+        }
+        print_message("  (3x-5x mean %.3f)\n", hi[k]);
+        assert_true(S3[k]->fault_orders[0].sharpness > s_hz + 0.2);
+    }
+    const reb_pipeline_line *E = &R->envelope.lines[0];
+    print_message("Hz envelope 1x %.4f, peak %.3g = %.2f x floor (threshold %.2f)\n", s_hz, E->peak_amplitude,
+                  E->peak_amplitude / E->noise_floor, E->floor_threshold);
+    for (size_t h = 0; h < 5; h++) assert_true(pre->fault_orders[h].sharpness > 0.92);
+    assert_true(hi[1] < hi[0] - 0.15 && hi[2] < hi[0] - 0.15);
+    /* in the Hz envelope spectrum the 66 % speed fluctuation spreads the fault line over +/- 27 Hz,
+     * beyond the +/- 4.2 Hz band, and its flanks: no line stands above the floor there, and a note
+     * says so (the paper's point: order tracking is needed) */
+    assert_false(E->above_floor);
+    int noted = 0;
+    for (size_t i = 0; i < R->n_notes; i++) noted |= strstr(R->notes[i], "envelope spectrum: no fault line at 1x") != NULL;
+    assert_true(noted);
     /* Sec. 3.1.1: mean period 0.0123 s, mask at fs / round(T fs) = 25000 / 307 Hz */
     assert_true(R->has_mask);
     assert_string_equal(R->mask_period_source, "impacts");
@@ -384,6 +411,13 @@ static void test_cwru(void **state)
         assert_true(fabs(R->envelope.strongest_hz / expect - 1.0) < 0.005);
         assert_true(fabs(R->envelope.lines[0].peak / expect - 1.0) < 0.005);
         assert_true(R->envelope.lines[0].prominence > 100.0);
+        /* a real fault line at constant speed stands above the noise floor, in Hz and in orders */
+        print_message("  envelope 1x %.1f x floor (threshold %.2f); order 1x of %s %.1f x floor\n",
+                      R->envelope.lines[0].peak_amplitude / R->envelope.lines[0].noise_floor,
+                      R->envelope.lines[0].floor_threshold, R->sets[0].label,
+                      R->sets[0].fault_orders[0].peak_amplitude / R->sets[0].fault_orders[0].noise_floor);
+        assert_true(R->envelope.lines[0].above_floor);
+        for (size_t k = 0; k < R->n_sets; k++) assert_true(R->sets[k].fault_orders[0].above_floor);
         assert_true(R->samples - R->samples_used < R->samples / 200); /* at most 0.5 % cut */
         assert_int_equal(R->n_sets, 2);
         for (size_t k = 0; k < R->n_sets; k++) {
@@ -538,6 +572,57 @@ static void test_sources_and_notes(void **state)
     assert_string_equal(R->mean_shaft_source, "tacho markers");
     reb_pipeline_destroy(p);
     free(tacho);
+    gen_free(&g);
+}
+
+/* ---- the noise floor (issue 10 item 7): a peak that is not a line is flagged ---- */
+
+/* The reference case's signal replaced by Gaussian noise of the same RMS (seeded): every marker
+ * set's fault-order "peak" is then a noise maximum. Over seeds 1-20 the flag must be 0 for most
+ * fundamentals (a noise maximum exceeds the threshold with probability 0.01 per band, so at most
+ * a few of the 60 may pass) and each such fundamental gets its note; the generated signal's lines
+ * are all above the floor (test_reference_case). */
+static void test_noise_floor_flag(void **state)
+{
+    (void)state;
+    gen g;
+    generate(1.0, &g);
+    double rms = 0.0;
+    for (size_t i = 0; i < g.n; i++) rms += g.x[i] * g.x[i];
+    rms = sqrt(rms / (double)g.n);
+    gsl_rng *r = gsl_rng_alloc(gsl_rng_mt19937);
+    assert_non_null(r);
+    size_t above = 0, flagged = 0, noted = 0;
+    for (unsigned long seed = 1; seed <= 20; seed++) {
+        gsl_rng_set(r, seed);
+        for (size_t i = 0; i < g.n; i++) g.x[i] = gsl_ran_gaussian(r, rms);
+        reb_pipeline_config cfg = reb_pipeline_config_default(FS);
+        cfg.fault.order = 4.88;
+        reb_pipeline_input in = folder_input(&g);
+        in.pulse = NULL;
+        reb_pipeline *p = run_ok(&cfg, &in);
+        const reb_pipeline_report *R = reb_pipeline_report_get(p);
+        for (size_t k = 0; k < R->n_sets; k++) {
+            const reb_pipeline_line *L = &R->sets[k].fault_orders[0];
+            assert_true(L->noise_floor > 0.0 && L->floor_threshold > 3.0 && L->floor_threshold < 4.5);
+            assert_int_equal(L->above_floor, L->peak_amplitude >= L->floor_threshold * L->noise_floor);
+            if (L->above_floor) {
+                above++;
+                continue;
+            }
+            flagged++;
+            char want[64];
+            snprintf(want, sizeof want, "%s markers: no fault line at 1x", R->sets[k].label);
+            for (size_t i = 0; i < R->n_notes; i++) noted += strstr(R->notes[i], want) != NULL;
+        }
+        reb_pipeline_destroy(p);
+    }
+    gsl_rng_free(r);
+    print_message("noise only: %zu of %zu fundamentals flagged, %zu above the floor, %zu noted\n", flagged,
+                  above + flagged, above, noted);
+    assert_int_equal(above + flagged, 60);
+    assert_true(above <= 4);
+    assert_int_equal(noted, flagged);
     gen_free(&g);
 }
 
@@ -724,6 +809,7 @@ int main(void)
         cmocka_unit_test(test_threads_and_float), cmocka_unit_test(test_cwru),
         cmocka_unit_test(test_callbacks), cmocka_unit_test(test_sources_and_notes),
         cmocka_unit_test(test_invalid),        cmocka_unit_test(test_tacholess_source),
+        cmocka_unit_test(test_noise_floor_flag),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -243,6 +243,32 @@ static void test_frf_amplitudes(void **state)
     free(p);
 }
 
+/* The built-in SYNTHETIC pulse's amplitude law over the paper's 11.2-22.2 Hz (issue 10 item 6): its
+ * 20 Hz mount mode makes H(f) / H(f_mean) vary from 0.59 to 1.49 instead of 0.999-1.001. Oracle:
+ * numpy.fft.rfft of the same pulse (python/rebsim pulse.builtin(25000)), numpy.interp at each
+ * speed over the interpolated value at 1000/60 Hz: 0.586558, 0.710520, 1.225433, 1.491849, 0.848845
+ * at f_mean - 5.5, 14, 18, 20, f_mean + 5.5 Hz. */
+static void test_builtin_frf_speed_range(void **state)
+{
+    (void)state;
+    double *p = NULL;
+    size_t np = 0;
+    assert_int_equal(reb_pulse_builtin(FS, &p, &np), REB_OK);
+    reb_gen_config c = reb_gen_config_default();
+    reb_synth *s = NULL;
+    assert_int_equal(reb_synth_create(&s, &c, p, np), REB_OK);
+    const double fm = 1000.0 / 60.0;
+    const double f[] = {fm - 5.5, 14.0, 18.0, 20.0, fm + 5.5};
+    const double want[] = {0.586558, 0.710520, 1.225433, 1.491849, 0.848845};
+    for (size_t i = 0; i < 5; i++) {
+        const double a = reb_synth_amplitude_at(s, f[i]);
+        print_message("built-in pulse: H(%.3f Hz) / H(f_mean) = %.6f\n", f[i], a);
+        assert_near(a, want[i], 2e-6);
+    }
+    reb_synth_destroy(s);
+    free(p);
+}
+
 static void test_other_amplitude_laws(void **state)
 {
     (void)state;
@@ -776,6 +802,7 @@ int main(void)
         cmocka_unit_test(test_paper_segments_exact),
         cmocka_unit_test(test_overlap_is_sum_of_full_pulses),
         cmocka_unit_test(test_frf_amplitudes),
+        cmocka_unit_test(test_builtin_frf_speed_range),
         cmocka_unit_test(test_other_amplitude_laws),
         cmocka_unit_test(test_determinism_and_blocks),
         cmocka_unit_test(test_null_signal_keeps_stream),

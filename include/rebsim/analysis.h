@@ -29,7 +29,13 @@
  *   - samples per cycle (order.spc = 0): reb_order_auto_spc of the markers used;
  *   - sharpness: the share of the energy within +/- sharpness_band_order (0.25) order of h x the
  *     fault order that lies within one bin of the largest bin there (envelope spectrum: the band
- *     is 0.25 x the mean shaft speed around h x the fault frequency, one Hz bin);
+ *     is 0.25 x the mean shaft speed around h x the fault frequency, one Hz bin), for h = 1 ..
+ *     fault.lines.harmonics (default 5: the smearing of reconstructed markers grows with h and
+ *     shows at 3x-5x, Sec. 3.2.5); with it the band's noise floor (its median) and whether the
+ *     largest bin is above it (order.h: reb_sharpness_measure). A fundamental whose largest bin is
+ *     not above the floor gets a note: its "peak" is a noise bin, not the line. On long records
+ *     the sharpness of any line whose phase wanders against the markers falls (order.h: it is
+ *     the share within one bin, and bins narrow as 1 / record length);
  *   - mask: period = the mean interval of the true impacts, else 1 / fault frequency; bands found
  *     as the runs of mask bins within floor_db (20 dB) of the mask maximum;
  *   - tacho: threshold (min + max) / 2 and hysteresis (max - min) / 10 of the tacho array;
@@ -126,7 +132,8 @@ typedef struct {
         reb_bearing_geometry bearing;
         reb_fault_kind kind;
         reb_line_config lines; /* harmonics 1..1000, tol_rel in [0, 0.5), tol_bins in [0, 1000],
-                                  band_rel in (0, 10]; default reb_line_config_default */
+                                  band_rel in (0, 10]; default reb_line_config_default with
+                                  harmonics 5 (envelope lines and every set's fault orders) */
     } fault;
 
     struct {
@@ -234,6 +241,12 @@ typedef struct {
     double sharpness;      /* 0..1, see the header comment; NaN when not measurable */
     double sharpness_peak; /* position of the largest bin within the sharpness band */
     double peak_to_mean;   /* that bin's amplitude / the band's mean amplitude */
+    double peak_amplitude; /* that bin's amplitude */
+    double noise_floor;    /* median amplitude over the sharpness band (order.h) */
+    double floor_threshold; /* the factor over the floor a noise maximum exceeds with probability 0.01 */
+    int above_floor;       /* 1: peak_amplitude >= floor_threshold x noise_floor, a line; 0: the peak is
+                              not above the band's noise floor, peak and sharpness describe noise (a
+                              note says so for the fundamental); NaN-sharpness lines give 0 */
 } reb_pipeline_line;
 
 typedef enum {

@@ -117,17 +117,51 @@ void reb_order_destroy(reb_order_analysis *o);
  * A line whose energy stays in its bin gives sharpness near 1; a smeared line (speed fluctuation
  * or jitter not compensated) spreads its energy and gives a small value. rebsim's reports use
  * half_band = 0.25 order and half_peak = one bin (of the spectrum measured; the Hz spectrum of a
- * 1 s record at ~16.7 Hz shaft speed has bins of 0.06 order, like an order spectrum of 16.7 rev). */
+ * 1 s record at ~16.7 Hz shaft speed has bins of 0.06 order, like an order spectrum of 16.7 rev).
+ *
+ * What it measures as records get long: the share of the line's energy within one bin, and a bin
+ * is 1 / record length (1 / revolutions in orders). A fault line whose phase wanders relative to
+ * the markers - the 2 % impact jitter accumulates as a random walk against the shaft angle, so
+ * every reconstructed marker set sees it, however exact its speed - has a Lorentzian shape of
+ * half width Gamma_h = pi h^2 order sigma^2 orders (harmonic h, jitter sigma; 0.0061 order at 1x
+ * for the paper's 4.88 and 2 %), independent of the record length. Its sharpness is then about
+ * arctan(1.5 bin / Gamma_h) / arctan(half_band / Gamma_h): near 1 while a bin is wider than
+ * Gamma_h (1 s: 0.06 order), about 0.15 at 60 s (0.001-order bins) and 0.02 at 10 min (1e-4;
+ * 0.03 measured on such a record), with the markers unchanged. It compares the line with the record's resolution; a low value on a long
+ * record says the line is narrower than the band but wider than a bin, not that the markers
+ * failed (their speed error says that). Pre-generated markers follow the impacts themselves and
+ * keep their lines within a bin at any length.
+ *
+ * Noise floor: floor = the lower median (the ceil(m / 2)-th smallest) of amp over the m flank bins
+ * beside the band, half_band < |f - center| <= REB_SHARPNESS_FLOOR_SPAN x half_band (DC left out;
+ * the line's energy, smeared or not, stays in the band; the whole neighbourhood if the spectrum's
+ * end leaves no flank). floor_threshold is the t at which noise alone - every amplitude Rayleigh
+ * of one scale - puts the largest of the band's M bins above t x floor with probability
+ * REB_SHARPNESS_FALSE_ALARM (0.01), the floor's own spread included: the floor's quantile u is
+ * Beta(k, m - k + 1) and P_fa(t) = int beta(u) [1 - (1 - (1 - u)^(t^2))^M] du (Gauss-Legendre,
+ * bisection; e.g. 3.63 for M = 11, m = 30; 3.97 for M = 501, m = 1500; 4.35 for M = 5001, m =
+ * 15000; checked against scipy and by simulation in test_order). above_floor = 1 when amplitude
+ * >= floor_threshold x floor: the peak is a line; 0: it is not above the noise floor, and f_peak
+ * is the position of a noise maximum, not of a line (its sharpness then measures noise too). */
+#define REB_SHARPNESS_FALSE_ALARM 0.01
+#define REB_SHARPNESS_FLOOR_SPAN 4.0
+
 typedef struct {
     size_t bin;          /* bin of the peak */
     double f_peak;       /* bin * df */
     double amplitude;    /* amp[bin] */
     double sharpness;
     double peak_to_mean;
+    double floor;        /* lower median of amp over the flanks (above) */
+    double floor_threshold; /* t above */
+    size_t band_bins;    /* M */
+    size_t floor_bins;   /* bins of the floor's median */
+    int above_floor;     /* amplitude >= floor_threshold * floor */
 } reb_sharpness;
 
-/* Returns REB_OK, REB_EINVAL (df, half_band, half_peak not > 0, center NaN), REB_ENODATA (no bin in
- * the band or no energy in it). */
+/* Allocates a copy of the flanks' amplitudes for the median and a quadrature table (~0.1 ms).
+ * Returns REB_OK, REB_EINVAL (df, half_band, half_peak not > 0, center NaN), REB_ENODATA (no bin in
+ * the band or no energy in it), REB_ENOMEM. */
 int reb_sharpness_measure(const double *amp, size_t n_bins, double df, double center,
                           double half_band, double half_peak, reb_sharpness *out);
 

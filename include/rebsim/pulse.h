@@ -23,10 +23,15 @@ extern "C" {
  * Built-in synthetic base pulse
  *
  * NOT A MEASUREMENT. A stand-in for the paper's measured hammer pulse, computed by code: the
- * response of six damped modes (1.85 kHz dominant, 6.3 kHz second, weaker 0.7, 3.4, 4.7, 9.8 kHz;
- * decay constants 8-68 ms) to a 0.1 ms half-sine hammer contact, in continuous time (evaluated in
- * closed form at t = i / fs_hz, so every rate samples the same curve; modes at or above 0.45 fs_hz
- * are left out instead of aliasing). Scaled to a 50 g peak, plus Gaussian noise of 1 mg RMS
+ * response of six damped housing modes (1.85 kHz dominant, 6.3 kHz second, weaker 0.7, 3.4, 4.7,
+ * 9.8 kHz; decay constants 8-68 ms) and of one lightly damped low mode of the machine on its mount
+ * (20 Hz, decay constant 80 ms: damping ratio 0.10; about 0.8 g free-ringing amplitude) to a
+ * 0.1 ms half-sine hammer contact, in continuous time (evaluated in closed form at t = i / fs_hz,
+ * so every rate samples the same curve; housing modes at or above 0.45 fs_hz are left out instead
+ * of aliasing). The mount mode shapes the pulse's spectrum at shaft speeds: the FRF of the
+ * amplitude law (Sec. 2.4) varies over the paper's 11-22 Hz (0.587 at 11.17 Hz, 1 at the mean
+ * 16.67 Hz, 1.49 at 20 Hz, 0.849 at 22.17 Hz), as a measured housing's does; without it that
+ * spectrum would be the flat tail of the kHz modes (docs/pulse.md). Scaled to a 50 g peak, plus Gaussian noise of 1 mg RMS
  * (gsl_rng_mt19937, fixed seed: the pulse is identical run after run), then quantised as a 24-bit
  * ADC with a +/-55 g range would (2^24 codes, step 110/2^24 g, round to nearest, clipped to the
  * range). At 25 kHz: 12500 samples, peak 50 g, ~12000 distinct values, decay time ~0.45 s.
@@ -34,8 +39,8 @@ extern "C" {
 
 #define REB_PULSE_BUILTIN_LENGTH_S 0.5     /* fixed length in s */
 #define REB_PULSE_BUILTIN_FULL_SCALE_G 55.0 /* ADC range +/- this, in g */
-/* Rates the built-in pulse exists at: below 1600 Hz even its lowest mode (700 Hz) would lie above
- * 0.45 fs and be left out, leaving nothing. */
+/* Rates the built-in pulse exists at: below 1600 Hz even its lowest housing mode (700 Hz) would lie
+ * above 0.45 fs and be left out, leaving only the mount mode. */
 #define REB_PULSE_BUILTIN_MIN_FS_HZ 1600.0
 #define REB_PULSE_BUILTIN_MAX_FS_HZ 1e6
 

@@ -8,6 +8,10 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include <gsl/gsl_integration.h>
+#include <gsl/gsl_sf_gamma.h>
+#include <gsl/gsl_sort_double.h>
+
 #include "analysis/analysis_internal.h"
 #include "analysis/rfft_internal.h"
 #include "core/bigmem.h"
@@ -470,6 +474,56 @@ int reb_order_execute(reb_order_analysis *o, const double *x, double *angle, dou
 
 /* ---- sharpness ---- */
 
+/* Noise alone: M band amplitudes and m flank amplitudes, all Rayleigh of one scale. The floor is
+ * the k-th smallest flank amplitude, k = ceil(m / 2) (order.h); its quantile u follows Beta(k,
+ * m - k + 1), and a band amplitude exceeds t times it with probability (1 - u)^(t^2). So
+ *   P_fa(t) = int_0^1 beta(u; k, m - k + 1) [1 - (1 - (1 - u)^(t^2))^M] du,
+ * integrated over the beta density's +/- 12 sigma. */
+typedef struct {
+    double a, b, t2, M, lnbeta;
+} reb__fa_par;
+
+static double reb__fa_integrand(double u, void *par)
+{
+    const reb__fa_par *q = par;
+    const double l1u = log1p(-u);
+    const double pdf = exp((q->a - 1.0) * log(u) + (q->b - 1.0) * l1u - q->lnbeta); /* beta(u; a, b) */
+    const double tail = exp(q->t2 * l1u);                                        /* (1 - u)^(t^2) */
+    const double miss = -expm1(q->M * log1p(-fmin(tail, 1.0 - 1e-300)));          /* 1 - (1 - tail)^M */
+    return pdf * miss;
+}
+
+static double reb__false_alarm(double t2, size_t M, size_t m, const gsl_integration_glfixed_table *gl)
+{
+    const size_t k = (m + 1) / 2;
+    reb__fa_par q = {(double)k, (double)(m - k + 1), t2, (double)M, 0.0};
+    q.lnbeta = gsl_sf_lnbeta(q.a, q.b);
+    const double mu = q.a / (q.a + q.b), sd = sqrt(q.a * q.b / ((q.a + q.b) * (q.a + q.b) * (q.a + q.b + 1.0)));
+    const double lo = fmax(0.0, mu - 12.0 * sd), hi = fmin(1.0, mu + 12.0 * sd);
+    gsl_function f = {reb__fa_integrand, &q};
+    return gsl_integration_glfixed(&f, lo, hi, gl);
+}
+
+#define REB__FA_NODES 96
+
+/* t with P_fa(t) = p, by bisection on t^2 in [0, 400] (44 steps: to 2e-11) (P_fa falls with t). Fixed-order
+ * Gauss-Legendre (REB__FA_NODES nodes: the integrand is smooth over the beta density's span; GSL's adaptive
+ * routines could call GSL's process-wide error handler, which aborts). */
+static int reb__floor_threshold(size_t M, size_t m, double p, double *t_out)
+{
+    gsl_integration_glfixed_table *w = gsl_integration_glfixed_table_alloc(REB__FA_NODES);
+    if (!w) return reb__error(REB_ENOMEM, "sharpness: out of memory for the floor threshold");
+    double lo = 0.0, hi = 400.0;
+    for (int it = 0; it < 44; it++) {
+        const double mid = 0.5 * (lo + hi);
+        if (reb__false_alarm(mid, M, m, w) > p) lo = mid;
+        else hi = mid;
+    }
+    gsl_integration_glfixed_table_free(w);
+    *t_out = sqrt(0.5 * (lo + hi));
+    return REB_OK;
+}
+
 int reb_sharpness_measure(const double *amp, size_t n_bins, double df, double center,
                           double half_band, double half_peak, reb_sharpness *out)
 {
@@ -499,5 +553,28 @@ int reb_sharpness_measure(const double *amp, size_t n_bins, double df, double ce
     out->amplitude = amp[k];
     out->sharpness = e_peak / e_band;
     out->peak_to_mean = amp[k] / (s_band / (double)cnt);
+    /* the noise floor: the median over the flanks beside the band (the line's own energy, smeared
+     * or not, lies in the band), the whole neighbourhood when the spectrum's end leaves no flank;
+     * the threshold of a 1 % false alarm over the band's bins */
+    const double half_floor = REB_SHARPNESS_FLOOR_SPAN * half_band;
+    const double flo = fmax(1.0, ceil((center - half_floor) / df - 1e-9));
+    const double fhi = fmin((double)n_bins - 1.0, floor((center + half_floor) / df + 1e-9));
+    const size_t nf = fhi >= flo ? (size_t)(fhi - flo) + 1 : 0;
+    double *fl = reb__malloc_array(nf + cnt, sizeof *fl);
+    if (!fl) return reb__error(REB_ENOMEM, "sharpness: out of memory for %zu bins", nf + cnt);
+    size_t m = 0;
+    for (size_t i = (size_t)flo; nf && i <= (size_t)fhi; i++)
+        if ((double)i < klo || (double)i > khi) fl[m++] = amp[i];
+    if (m == 0) {
+        memcpy(fl, amp + (size_t)klo, cnt * sizeof *fl);
+        m = cnt;
+    }
+    gsl_sort(fl, 1, m);
+    out->floor = fl[(m + 1) / 2 - 1]; /* the lower median: an order statistic (threshold above) */
+    out->floor_bins = m;
+    free(fl);
+    out->band_bins = cnt;
+    if ((rc = reb__floor_threshold(cnt, m, REB_SHARPNESS_FALSE_ALARM, &out->floor_threshold)) != REB_OK) return rc;
+    out->above_floor = amp[k] >= out->floor_threshold * out->floor;
     return REB_OK;
 }

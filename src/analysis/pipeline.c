@@ -21,7 +21,7 @@
 #include "rebsim/core.h"
 
 #define REB__NSET 6
-#define REB__NOTES 8
+#define REB__NOTES 16
 #define REB__NTRANSFORM 8
 #define REB__MAX_HARMONICS 1000u
 #define REB__MAX_SPC ((size_t)1 << 20)
@@ -80,6 +80,7 @@ reb_pipeline_config reb_pipeline_config_default(double fs_hz)
     c.fault.order = NAN;
     c.fault.kind = REB_FAULT_OUTER;
     c.fault.lines = reb_line_config_default();
+    c.fault.lines.harmonics = 5; /* 1x-5x: the smearing of reconstructed markers grows with h (Sec. 3.2.5) */
     c.tacho.threshold = NAN;
     c.tacho.hysteresis = NAN;
     c.tacho.pulses_per_rev = reb_tacho_config_default(fs_hz).pulses_per_rev;
@@ -742,6 +743,31 @@ static void reb__mask_peak(const double *mask, size_t nm, double dfm, reb_pipeli
     R->mask_peak_hi_hz = (double)hi * dfm;
 }
 
+/* A line's sharpness numbers from a measurement (order.h). */
+static void reb__line_sharpness(reb_pipeline_line *L, const reb_sharpness *sh)
+{
+    L->sharpness = sh->sharpness;
+    L->sharpness_peak = sh->f_peak;
+    L->peak_to_mean = sh->peak_to_mean;
+    L->noise_floor = sh->floor;
+    L->floor_threshold = sh->floor_threshold;
+    L->above_floor = sh->above_floor;
+}
+
+/* Item of the notes: the fundamental of a spectrum (what: "envelope spectrum", "shaft markers")
+ * whose largest bin near the fault line is not above the band's noise floor. */
+static void reb__floor_note(reb_pipeline *p, const char *what, const reb_pipeline_line *L, const char *unit)
+{
+    if (!L || L->above_floor || !isfinite(L->sharpness)) return;
+    char t[256];
+    snprintf(t, sizeof t,
+             "%s: no fault line at 1x: the largest bin near %.4g %s (at %.4g %s) is %.2f x the band's median, below "
+             "the noise-floor threshold %.2f; its peak and sharpness describe noise",
+             what, L->nominal, unit, L->sharpness_peak, unit,
+             L->noise_floor > 0.0 ? L->peak_amplitude / L->noise_floor : INFINITY, L->floor_threshold);
+    reb__note(p, t);
+}
+
 /* Fault lines of an envelope spectrum amp[nb] (bin df Hz), each with its sharpness. */
 static int reb__lines(reb_pipeline *p, const double *amp, size_t nb, double df)
 {
@@ -767,19 +793,24 @@ static int reb__lines(reb_pipeline *p, const double *amp, size_t nb, double df)
         L->interpolated = ln[h].f_interp;
         L->amplitude = ln[h].amplitude;
         L->prominence = ln[h].prominence;
-        L->sharpness = L->sharpness_peak = L->peak_to_mean = NAN;
+        L->sharpness = L->sharpness_peak = L->peak_to_mean = L->noise_floor = L->floor_threshold = NAN;
+        L->peak_amplitude = NAN;
+        L->above_floor = 0;
         reb_sharpness sh;
-        if (reb_sharpness_measure(amp, nb, df, L->nominal, p->cfg.order.sharpness_band_order * R->mean_shaft_hz, df,
-                                  &sh) == REB_OK) {
-            L->sharpness = sh.sharpness;
-            L->sharpness_peak = sh.f_peak;
-            L->peak_to_mean = sh.peak_to_mean;
+        rc = reb_sharpness_measure(amp, nb, df, L->nominal, p->cfg.order.sharpness_band_order * R->mean_shaft_hz, df, &sh);
+        if (rc == REB_ENOMEM) break;
+        if (rc == REB_OK) {
+            reb__line_sharpness(L, &sh);
+            L->peak_amplitude = sh.amplitude;
         } else {
             reb_clear_error();
+            rc = REB_OK;
         }
     }
     free(ln);
+    if (rc) return rc;
     R->envelope.lines = p->env_lines;
+    if (R->envelope.n_lines) reb__floor_note(p, "envelope spectrum", &p->env_lines[0], "Hz");
     return REB_OK;
 }
 
@@ -970,7 +1001,9 @@ static int reb__step_set(reb_pipeline *p, reb_pipeline_set *S, const reb__sample
         for (unsigned h = 1; h <= H; h++) {
             reb_sharpness sh;
             double c = (double)h * R->fault_order;
-            if (reb_sharpness_measure(p->amp, nb, df, c, p->cfg.order.sharpness_band_order, df, &sh) != REB_OK) {
+            int mrc = reb_sharpness_measure(p->amp, nb, df, c, p->cfg.order.sharpness_band_order, df, &sh);
+            if (mrc == REB_ENOMEM) return reb__error_context(mrc, "%s order tracking: ", S->label);
+            if (mrc != REB_OK) {
                 reb_clear_error();
                 break;
             }
@@ -978,13 +1011,15 @@ static int reb__step_set(reb_pipeline *p, reb_pipeline_set *S, const reb__sample
             L->harmonic = h;
             L->nominal = c;
             L->found = 1;
-            L->peak = L->interpolated = L->sharpness_peak = sh.f_peak;
-            L->amplitude = sh.amplitude;
+            L->peak = L->interpolated = sh.f_peak;
+            L->amplitude = L->peak_amplitude = sh.amplitude;
             L->prominence = NAN;
-            L->sharpness = sh.sharpness;
-            L->peak_to_mean = sh.peak_to_mean;
+            reb__line_sharpness(L, &sh);
         }
         S->fault_orders = p->set_lines[s];
+        char what[64];
+        snprintf(what, sizeof what, "%s markers", S->label);
+        if (S->n_fault_orders) reb__floor_note(p, what, &S->fault_orders[0], "order");
     }
     reb__advance(p, 4.0 * (double)S->angle_samples, stage);
     return REB_OK;
@@ -1183,6 +1218,9 @@ static json_t *reb__jlines(const reb_pipeline_line *L, size_t n, int hz)
             reb__jset(e, "sharpness", reb__jnum(L[i].sharpness));
             reb__jset(e, "peak_to_mean", reb__jnum(L[i].peak_to_mean));
         }
+        reb__jset(e, "noise_floor", reb__jnum(L[i].noise_floor));
+        reb__jset(e, "floor_threshold", reb__jnum(L[i].floor_threshold));
+        reb__jset(e, "above_floor", json_boolean(L[i].above_floor));
         json_array_append_new(a, e);
     }
     return a;
@@ -1200,12 +1238,16 @@ static json_t *reb__summary(const reb_pipeline *p, json_t *js)
     reb__jset(js, "mean_shaft_source", json_string(R->mean_shaft_source));
     if (!isnan(R->rpm)) reb__jset(js, "rpm", reb__jnum(R->rpm));
     reb__jset(js, "fault_hz", reb__jnum(R->fault_hz));
-    char def[512];
+    char def[1024];
     double b = p->cfg.order.sharpness_band_order;
     snprintf(def, sizeof def,
              "sum of amplitude^2 over the bins within one bin of the line (the largest bin within +/- %g order of h x "
              "fault order; envelope spectrum: +/- %g x mean shaft speed of h x fault frequency), divided by that sum "
-             "over the whole +/- %g band; 1 = all energy in the line", b, b, b);
+             "over the whole +/- %g band; 1 = all energy in the line. It is the share within one bin, and a bin is "
+             "1 / record length: a line whose phase wanders against the markers (impact jitter) reads lower as the "
+             "record grows with the markers unchanged. noise_floor = median amplitude over the band; above_floor = "
+             "the largest bin is at least floor_threshold x noise_floor (a noise maximum exceeds it with probability "
+             "0.01); when false, peak and sharpness describe noise, not a line", b, b, b);
     reb__jset(js, "sharpness_definition", json_string(def));
     if (R->has_welch) {
         json_t *w = json_object();

@@ -21,9 +21,17 @@ typedef struct {
     double f_hz, amplitude, tau_s;
 } mode;
 
+/* The six housing modes, then the machine rocking on its mount: a lightly damped low mode (20 Hz,
+ * tau 80 ms, i.e. damping ratio 1 / (2 pi f tau) = 0.10, about 0.8 g free-ringing amplitude in the
+ * scaled pulse). A hammer hit excites it too, and it is what gives the pulse's spectrum - the FRF
+ * of the amplitude law (Sec. 2.4) - its shape over the shaft speeds of the paper's case (11-22 Hz):
+ * without it the spectrum there is the flat low-frequency tail of the kHz modes, and the amplitude
+ * law would be 1.000 +/- 0.001 over the whole speed range. The mount mode is kept at every rate
+ * (it lies far below 0.45 fs); the housing modes give the rate limits. */
 static const mode modes[] = {
     {700.0, 0.12, 0.030}, {1850.0, 1.00, 0.068}, {3400.0, 0.25, 0.015},
     {4700.0, 0.15, 0.012}, {6300.0, 1.10, 0.022}, {9800.0, 0.15, 0.008},
+    {20.0, 0.04, 0.080},
 };
 #define N_MODES (sizeof modes / sizeof modes[0])
 
@@ -35,15 +43,15 @@ static const double adc_codes = 16777216.0;         /* 2^24 */
 
 const char *reb_pulse_builtin_label(void)
 {
-    return "synthetic built-in stand-in pulse (not a measurement): 6 damped modes (1.85 kHz and "
-           "6.3 kHz dominant) excited by a 0.1 ms half-sine, 50 g peak, 1 mg noise, 24-bit ADC of "
-           "+/-55 g, 0.5 s";
+    return "synthetic built-in stand-in pulse (not a measurement): 6 damped housing modes (1.85 kHz "
+           "and 6.3 kHz dominant) and a 20 Hz mount mode excited by a 0.1 ms half-sine, 50 g peak, "
+           "1 mg noise, 24-bit ADC of +/-55 g, 0.5 s";
 }
 
 size_t reb_pulse_builtin_length(double fs_hz)
 {
-    /* below REB_PULSE_BUILTIN_MIN_FS_HZ even the lowest mode (700 Hz) lies above 0.45 fs: nothing
-     * would be left of the pulse */
+    /* below REB_PULSE_BUILTIN_MIN_FS_HZ even the lowest housing mode (700 Hz) lies above 0.45 fs:
+     * nothing but the mount mode would be left of the pulse */
     if (!isfinite(fs_hz) || fs_hz < REB_PULSE_BUILTIN_MIN_FS_HZ || fs_hz > REB_PULSE_BUILTIN_MAX_FS_HZ) return 0;
     return (size_t)llround(REB_PULSE_BUILTIN_LENGTH_S * fs_hz);
 }
@@ -76,7 +84,7 @@ static double clean_pulse(double t_s, double fs_hz)
 static int builtin_fs_error(double fs_hz)
 {
     return reb__error(REB_EINVAL,
-                      "built-in pulse: fs %g Hz is outside %g .. %g Hz (below, even its lowest mode, %g Hz, lies above "
+                      "built-in pulse: fs %g Hz is outside %g .. %g Hz (below, even its lowest housing mode, %g Hz, lies above "
                       "0.45 fs; give a measured pulse file for a lower rate)",
                       fs_hz, REB_PULSE_BUILTIN_MIN_FS_HZ, REB_PULSE_BUILTIN_MAX_FS_HZ, modes[0].f_hz);
 }
