@@ -116,6 +116,8 @@ typedef struct {
     const char *variable; /* .mat variable or text column (--variable) */
 } params;
 
+#define PAPER_H 5 /* harmonics of the fault order reported: the smearing grows with h (Sec. 3.2.5) */
+
 /* The report's numbers: the generator's (impacts, speed), the pulse workshop's (hits, decay) and
  * the analysis pipeline's (everything of Sec. 3), all computed before the first figure. */
 typedef struct {
@@ -129,9 +131,15 @@ typedef struct {
     double err_rms_hz[3];
     int have_err;
     double peak_order[3], sharpness[3]; /* envelope order spectra: pre-generated, shaft, bearing-rate */
+    int above_floor[3];                 /* the 1x peak stands above the band's noise floor */
+    double sharp_h[3][PAPER_H];         /* sharpness of the fault order's harmonics 1x-5x, per set */
+    int above_h[3][PAPER_H];
+    size_t n_h[3];
     int have_order;
+    double amp_min, amp_max;            /* the FRF amplitude law over the impacts (Fig. 12) */
+    double amp_at_min, amp_at_max;      /* H(f) / H(f_mean) at the lowest and highest speed */
     double hz_peak_order, hz_sharpness; /* the envelope spectrum in Hz, read in shaft orders */
-    int have_hz_sharp;
+    int have_hz_sharp, hz_above_floor;
     size_t n_hits, chosen_hit;
     int have_hits;
 } numbers;
@@ -454,6 +462,14 @@ static int compute_generate(paper *P, const params *pa, data *D)
     size_t m = h->n_imp;
     u->n_impacts = m;
     u->mean_period_s = m > 1 ? (h->imp[m - 1].t_s - h->imp[0].t_s) / (double)(m - 1) : NAN;
+    u->amp_min = INFINITY;
+    u->amp_max = -INFINITY;
+    for (size_t i = 0; i < m; i++) {
+        u->amp_min = fmin(u->amp_min, h->imp[i].amplitude);
+        u->amp_max = fmax(u->amp_max, h->imp[i].amplitude);
+    }
+    u->amp_at_min = reb_synth_amplitude_at(D->syn, lo);
+    u->amp_at_max = reb_synth_amplitude_at(D->syn, hi);
     if ((rc = reb_speed_time_at_angle(D->sp, 1.0, 0.0, &D->t_first_rev))) return fail_lib(P, "first revolution", rc);
     return 0;
 }
@@ -499,6 +515,12 @@ static int compute_analysis(paper *P, const params *pa, data *D)
         if (S->n_fault_orders) {
             u->peak_order[j] = S->fault_orders[0].peak;
             u->sharpness[j] = S->fault_orders[0].sharpness;
+            u->above_floor[j] = S->fault_orders[0].above_floor;
+            u->n_h[j] = S->n_fault_orders < PAPER_H ? S->n_fault_orders : PAPER_H;
+            for (size_t hh = 0; hh < u->n_h[j]; hh++) {
+                u->sharp_h[j][hh] = S->fault_orders[hh].sharpness;
+                u->above_h[j][hh] = S->fault_orders[hh].above_floor;
+            }
             u->have_order = 1;
         }
     }
@@ -507,6 +529,7 @@ static int compute_analysis(paper *P, const params *pa, data *D)
         u->hz_peak_order = R->envelope.lines[0].sharpness_peak / R->mean_shaft_hz;
         u->hz_sharpness = R->envelope.lines[0].sharpness;
         u->have_hz_sharp = 1;
+        u->hz_above_floor = R->envelope.lines[0].above_floor;
     }
     char *summary = NULL;
     if ((rc = reb_pipeline_summary_json(D->pl, "{\"signal\": \"the hybrid signal of rebsim paper\"}", &summary)) ||
@@ -871,6 +894,30 @@ static void fig_marker_speed(paper *P, const data *D, double fs)
              "1/order revolution over the interval) against the true speed.");
 }
 
+/* The sharpness of set j's harmonics 1x-5x joined by sep, a "*" after a peak that is not above its
+ * band's noise floor; the mean over 3x-5x in *hi (NaN with fewer harmonics). */
+static void harmonics_text(const numbers *u, int j, const char *sep, char *buf, size_t cap, double *hi)
+{
+    size_t k = 0;
+    buf[0] = '\0';
+    double sum = 0.0;
+    for (size_t h = 0; h < u->n_h[j] && k < cap; h++) {
+        int w = snprintf(buf + k, cap - k, "%s%.3f%s", h ? sep : "", u->sharp_h[j][h], u->above_h[j][h] ? "" : "*");
+        if (w < 0) break;
+        k += (size_t)w;
+        if (h >= 2) sum += u->sharp_h[j][h];
+    }
+    *hi = u->n_h[j] >= 5 ? sum / 3.0 : NAN;
+}
+
+/* "4.880 / 0.942", or the flag of a 1x peak that is not above the noise floor */
+static void order_peak_text(const numbers *u, int j, char *buf, size_t cap)
+{
+    if (u->above_floor[j]) snprintf(buf, cap, "%.3f / %.3f", u->peak_order[j], u->sharpness[j]);
+    else snprintf(buf, cap, "no line above the noise floor (largest bin at %.3f, sharpness %.3f of noise)",
+                  u->peak_order[j], u->sharpness[j]);
+}
+
 static void fig_order(paper *P, const data *D)
 {
     reb_figure *f20 = cli_plot_figure(&P->plot, 3, 1100, "Fig. 20 - Angle-domain signal (computed order tracking)");
@@ -886,8 +933,13 @@ static void fig_order(paper *P, const data *D)
         reb_panel *p = reb_figure_panel(f20, k);
         cli_plot_labels(&P->plot, p, "Shaft angle from the first marker [rev]", P->yl_acc, title);
         cli_plot_line(&P->plot, p, 0.0, sig->axis_step, sig->columns[0].x, sig->n, NULL, (int)k);
-        snprintf(title, sizeof title, "%s: peak at order %.3f, sharpness %.3f", set_name[k], P->num.peak_order[k],
-                 P->num.sharpness[k]);
+        char sh[64];
+        double hi;
+        harmonics_text(&P->num, (int)k, "/", sh, sizeof sh, &hi);
+        if (P->num.above_floor[k])
+            snprintf(title, sizeof title, "%s: peak at order %.3f; sharpness 1x-5x %s", set_name[k], P->num.peak_order[k], sh);
+        else
+            snprintf(title, sizeof title, "%s: no line above the noise floor at 1x; sharpness 1x-5x %s", set_name[k], sh);
         cli_panel_order_spectrum(&P->plot, reb_figure_panel(f21, k), sp->columns[0].x, sp->n, sp->axis_step, P->pa->order,
                                  5, "BPFO", 25.0, title, (int)k, P->yl_amp);
     }
@@ -897,11 +949,23 @@ static void fig_order(paper *P, const data *D)
              "of shaft revolutions.");
     save_fig(P, f21, 21, "fig21_order_spectra",
              "Envelope order spectra of the angle-domain signals (envelope cut-offs converted to orders by the "
-             "mean shaft speed). Sharpness = share of the line's energy in its peak bin +/- one bin within "
-             "+/- 0.25 order of BPFO.");
+             "mean shaft speed). Sharpness of each harmonic h = 1..5 = share of the line's energy in its peak "
+             "bin +/- one bin within +/- 0.25 order of h x BPFO (* = peak not above the band's noise floor): the "
+             "reconstructed markers' lines smear more with each harmonic.");
 }
 
 /* ---- report --------------------------------------------------------------------------------------- */
+
+/* One row per marker set of the per-harmonic table: name, 1x-5x, mean 3x-5x, the paper's word. */
+static void harmonics_rows(sbuf *b, const numbers *u, const char *const nm[3], const char *row_fmt)
+{
+    for (int k = 0; k < 3; k++) {
+        char t[160];
+        double hi;
+        harmonics_text(u, k, " / ", t, sizeof t, &hi);
+        sb_printf(b, row_fmt, nm[k], t, hi, k == 0 ? "sharp" : "clearly smeared");
+    }
+}
 
 static void write_report(paper *P, const params *pa)
 {
@@ -923,6 +987,9 @@ static void write_report(paper *P, const params *pa)
     sb_printf(&md, "| speed fluctuation, (max - min) / mean | %.1f %% | 60 %% |\n", u->fluctuation_pct);
     sb_printf(&md, "| shaft speed range | %.2f .. %.2f Hz (mean %.3f Hz) | 1000 rpm +/- 5.5 Hz |\n",
               u->speed_min_hz, u->speed_max_hz, u->speed_mean_hz);
+    sb_printf(&md, "| FRF amplitude law H(f_i) / H(f_mean) over the impacts (Fig. 12) | %.3f .. %.3f (%.3f at %.2f Hz, "
+                   "%.3f at %.2f Hz) | varies with the speed |\n",
+              u->amp_min, u->amp_max, u->amp_at_min, u->speed_min_hz, u->amp_at_max, u->speed_max_hz);
     sb_printf(&md, "| shaft markers (order 1) | %zu | 16 |\n", u->n_shaft_markers);
     sb_printf(&md, "| bearing-rate markers (order %g) | %zu | 80 |\n", pa->order, u->n_bearing_markers);
     sb_printf(&md, "| pre-generated markers (one per pulse) | %zu | - |\n", u->n_pregen_markers);
@@ -930,19 +997,34 @@ static void write_report(paper *P, const params *pa)
     if (u->have_err)
         sb_printf(&md, "| speed RMS error from markers: pre-generated / shaft / bearing-rate | %.3f / %.3f / %.3f Hz | - |\n",
                   u->err_rms_hz[0], u->err_rms_hz[1], u->err_rms_hz[2]);
+    static const char *nm[3] = {"pre-generated", "shaft", "bearing-rate"};
     if (u->have_order) {
-        static const char *nm[3] = {"pre-generated", "shaft", "bearing-rate"};
-        for (size_t k = 0; k < 3; k++)
-            sb_printf(&md, "| envelope order spectrum, %s markers: peak order / sharpness | %.3f / %.3f | 4.88 / sharp line |\n",
-                      nm[k], u->peak_order[k], u->sharpness[k]);
+        for (size_t k = 0; k < 3; k++) {
+            char t[160];
+            order_peak_text(u, (int)k, t, sizeof t);
+            sb_printf(&md, "| envelope order spectrum, %s markers: peak order / sharpness at 1x | %s | 4.88 / sharp line |\n",
+                      nm[k], t);
+        }
     }
     if (u->have_hz_sharp)
-        sb_printf(&md, "| envelope spectrum in Hz (no order tracking), read in orders: peak / sharpness | %.3f / %.3f | smeared |\n",
-                  u->hz_peak_order, u->hz_sharpness);
+        sb_printf(&md, "| envelope spectrum in Hz (no order tracking), read in orders: peak / sharpness | %.3f / %.3f%s | smeared |\n",
+                  u->hz_peak_order, u->hz_sharpness,
+                  u->hz_above_floor ? "" : " (no line above the noise floor: the speed fluctuation spreads it into its flanks)");
     if (u->have_hits)
         sb_printf(&md, "| hits found / chosen (Fig. 3) | %zu / hit %zu | - |\n", u->n_hits, u->chosen_hit + 1);
-    sb_printf(&md, "\nSharpness: share of the spectral energy within +/- 0.25 order of BPFO that lies in the "
-                   "peak bin +/- one bin (1 = a clean line). The paper's 60 %% speed fluctuation corresponds to "
+    if (u->have_order) {
+        sb_printf(&md, "\n## Sharpness per harmonic of BPFO (Fig. 21)\n\n| markers | 1x / 2x / 3x / 4x / 5x | mean 3x-5x "
+                       "| paper |\n|---|---|---|---|\n");
+        harmonics_rows(&md, u, nm, "| %s | %s | %.3f | %s |\n");
+        sb_printf(&md, "\nThe reconstructed markers' timing errors shift the n-th harmonic n times as far, so their "
+                       "lines smear more with each harmonic, while the pre-generated markers keep every harmonic at "
+                       "the sharpness the FRF amplitude law leaves a line (its sidebands: about 0.95). A `*` marks a "
+                       "peak that is not above its band's noise floor (summary.json: `above_floor`).\n");
+    }
+    sb_printf(&md, "\nSharpness: share of the spectral energy within +/- 0.25 order of h x BPFO that lies in the "
+                   "peak bin +/- one bin (1 = a clean line); it compares a line with the record's resolution, so on "
+                   "long records a line whose phase wanders (the impact jitter) reads lower with the same markers "
+                   "(docs/analysis.md). The paper's 60 %% speed fluctuation corresponds to "
                    "+/- 5.5 Hz around 16.67 Hz, i.e. (max - min) / mean = 11 / 16.67 = 66 %%; the paper rounds "
                    "or uses another definition. Bearing-rate markers: the zero crossings of sin(2 pi 4.88 theta) "
                    "in 1 s are the integers below 4.88 x 16.67 = 81.3, i.e. 81 (the paper reports 80). The analysis "
@@ -950,10 +1032,20 @@ static void write_report(paper *P, const params *pa)
                    "is in summary.json.\n");
     sb_printf(&md, "\nMachine-readable: `impacts=%zu mean_period_s=%.6f mask_resolution_hz=%.3f "
                    "fluctuation_pct=%.3f shaft_markers=%zu bearing_markers=%zu pregen_markers=%zu "
-                   "peak_order=%.4f,%.4f,%.4f sharpness=%.4f,%.4f,%.4f hz_sharpness=%.4f hits=%zu chosen_hit=%zu`\n\n",
+                   "peak_order=%.4f,%.4f,%.4f sharpness=%.4f,%.4f,%.4f hz_sharpness=%.4f hits=%zu chosen_hit=%zu "
+                   "amp_min=%.4f amp_max=%.4f",
               u->n_impacts, u->mean_period_s, u->mask_resolution_hz, u->fluctuation_pct, u->n_shaft_markers,
               u->n_bearing_markers, u->n_pregen_markers, u->peak_order[0], u->peak_order[1], u->peak_order[2],
-              u->sharpness[0], u->sharpness[1], u->sharpness[2], u->hz_sharpness, u->n_hits, u->chosen_hit + 1);
+              u->sharpness[0], u->sharpness[1], u->sharpness[2], u->hz_sharpness, u->n_hits, u->chosen_hit + 1,
+              u->amp_min, u->amp_max);
+    static const char *key[3] = {"pregenerated", "shaft", "bearing"};
+    for (int k = 0; k < 3; k++) {
+        sb_printf(&md, " sharpness_h_%s=", key[k]);
+        for (size_t h = 0; h < u->n_h[k]; h++) sb_printf(&md, "%s%.4f", h ? "," : "", u->sharp_h[k][h]);
+        sb_printf(&md, " above_floor_%s=", key[k]);
+        for (size_t h = 0; h < u->n_h[k]; h++) sb_printf(&md, "%s%d", h ? "," : "", u->above_h[k][h]);
+    }
+    sb_printf(&md, "`\n\n");
     sb_printf(&md, "## Parameters\n\n");
     sb_printf(&md, "- sampling rate %g Hz, duration %g s\n", pa->fs_hz, pa->duration_s);
     sb_printf(&md, "- shaft speed %g Hz (%g rpm), sinusoidal FM +/- %g Hz at %g Hz, phase %g rad\n",
@@ -996,13 +1088,26 @@ static void write_report(paper *P, const params *pa)
     sb_printf(&html, "<tr><td>shaft markers</td><td>%zu</td><td>16</td></tr>\n", u->n_shaft_markers);
     sb_printf(&html, "<tr><td>bearing-rate markers</td><td>%zu</td><td>80</td></tr>\n", u->n_bearing_markers);
     sb_printf(&html, "<tr><td>pre-generated markers</td><td>%zu</td><td>-</td></tr>\n", u->n_pregen_markers);
+    sb_printf(&html, "<tr><td>FRF amplitude law over the impacts (Fig. 12)</td><td>%.3f .. %.3f</td><td>varies</td></tr>\n",
+              u->amp_min, u->amp_max);
     if (u->have_order) {
-        static const char *nm[3] = {"pre-generated", "shaft", "bearing-rate"};
-        for (size_t k = 0; k < 3; k++)
-            sb_printf(&html, "<tr><td>envelope order spectrum, %s markers: peak order / sharpness</td><td>%.3f / %.3f</td>"
-                             "<td>4.88 / sharp line</td></tr>\n", nm[k], u->peak_order[k], u->sharpness[k]);
+        for (size_t k = 0; k < 3; k++) {
+            char t[160];
+            order_peak_text(u, (int)k, t, sizeof t);
+            sb_printf(&html, "<tr><td>envelope order spectrum, %s markers: peak order / sharpness at 1x</td><td>%s</td>"
+                             "<td>4.88 / sharp line</td></tr>\n", nm[k], t);
+        }
     }
-    sb_printf(&html, "</table>\n<p>Parameters and details: see <a href=\"report.md\">report.md</a>; the analysis "
+    sb_printf(&html, "</table>\n");
+    if (u->have_order) {
+        sb_printf(&html, "<h2>Sharpness per harmonic of BPFO (Fig. 21)</h2>\n<table><tr><th>markers</th><th>1x / 2x / 3x / "
+                         "4x / 5x</th><th>mean 3x-5x</th><th>paper</th></tr>\n");
+        harmonics_rows(&html, u, nm, "<tr><td>%s</td><td>%s</td><td>%.3f</td><td>%s</td></tr>\n");
+        sb_printf(&html, "</table>\n<p>The reconstructed markers' lines smear more with each harmonic; the "
+                         "pre-generated markers keep every harmonic at the sharpness the FRF amplitude law leaves "
+                         "(about 0.95). * = not above its band's noise floor.</p>\n");
+    }
+    sb_printf(&html, "<p>Parameters and details: see <a href=\"report.md\">report.md</a>; the analysis "
                      "summary: <a href=\"summary.json\">summary.json</a>.</p>\n");
     sb_printf(&html, "<h2>Figures</h2>\n%s", P->figs_html.s ? P->figs_html.s : "");
     if (P->missing.len) {

@@ -72,8 +72,13 @@ grep -q "SYNTHETIC" "$tmp/o" || bad "stdout does not say the pulse is SYNTHETIC"
 # (1 sigma); mask resolution fs / round(T fs) = 25000 / 307 = 81.4 Hz (paper 82 Hz); +/- 5.5 Hz
 # around 16.667 Hz gives (max - min) / mean = 66 % (the paper quotes 60 %); markers 16 and 80 +/- 1;
 # each marker set's order line within one order bin (1 / 16.67 rev = 0.06) of BPFO; the paper's
-# conclusion: order tracking sharpens the line smeared in the Hz spectrum, pre-generated markers
-# most; in the simulated recording hit 2 saturates and hit 4 covers most of the range.
+# conclusion: order tracking sharpens the line smeared in the Hz spectrum, and the reconstructed
+# markers' lines are "clearly smeared" (Sec. 3.2.5) where it shows, at 3x-5x: their mean sharpness
+# there lies 0.15 or more below the pre-generated markers' (0.70 / 0.68 against 0.94 for seed 1;
+# 0.2-0.6 below over seeds 1-5, tests/test_order.c), whose every harmonic keeps the 0.95 the FRF
+# amplitude law's sidebands leave; every line above its noise floor; the built-in SYNTHETIC pulse's
+# amplitude law varies over the speed range (0.59 .. 1.49: its 20 Hz mount mode, issue 10 item 6);
+# in the simulated recording hit 2 saturates and hit 4 covers most of the range.
 python3 "$tmp/check.py" "$out" $FIGS fig05_trimmed:1100 fig09_speed:600:pixels fig21_order_spectra:1100:pixels -- \
     'abs(impacts - 82) <= 1' \
     'abs(mean_period_s - 0.012295) < 1.2e-4' \
@@ -81,7 +86,11 @@ python3 "$tmp/check.py" "$out" $FIGS fig05_trimmed:1100 fig09_speed:600:pixels f
     'abs(fluctuation_pct - 66.0) < 0.05' \
     'shaft_markers == 16 and abs(bearing_markers - 80) <= 1 and pregen_markers == impacts' \
     'all(abs(p - 4.88) <= 0.061 for p in peak_order)' \
-    'min(sharpness) > hz_sharpness + 0.2 and sharpness[0] >= max(sharpness[1:])' \
+    'min(sharpness) > hz_sharpness + 0.2' \
+    'all(x > 0.92 for x in sharpness_h_pregenerated) and len(sharpness_h_shaft) == len(sharpness_h_bearing) == 5' \
+    'max(sum(sharpness_h_shaft[2:]), sum(sharpness_h_bearing[2:])) / 3 < sum(sharpness_h_pregenerated[2:]) / 3 - 0.15' \
+    'all(above_floor_pregenerated) and all(above_floor_shaft) and all(above_floor_bearing)' \
+    'amp_min < 0.65 and amp_max > 1.4' \
     'hits == 4 and chosen_hit == 4' || fail=1
 # the report's analysis numbers are the pipeline's (summary.json of the same run, rebsim analyze's keys)
 python3 - "$out" <<'PYEOF' || bad "report.md and summary.json disagree"
@@ -97,7 +106,12 @@ ok = (abs(float(v["mask_resolution_hz"]) - s["mask"]["resolution_hz"]) < 5e-4
       and int(v["bearing_markers"]) == m["bearing"]["markers"]
       and all(abs(float(p) - m[k]["fault_orders"][0]["peak_order"]) < 5e-5 for p, k in zip(v["peak_order"].split(","), sets))
       and all(abs(float(p) - m[k]["fault_orders"][0]["sharpness"]) < 5e-5 for p, k in zip(v["sharpness"].split(","), sets))
-      and abs(float(v["hz_sharpness"]) - s["envelope"]["fault_lines"][0]["sharpness"]) < 5e-5)
+      and abs(float(v["hz_sharpness"]) - s["envelope"]["fault_lines"][0]["sharpness"]) < 5e-5
+      and all(len(m[k]["fault_orders"]) == 5 for k in sets)
+      and all(abs(float(x) - m[k]["fault_orders"][h]["sharpness"]) < 5e-5
+              for k in sets for h, x in enumerate(v["sharpness_h_" + k].split(",")))
+      and all(int(x) == int(m[k]["fault_orders"][h]["above_floor"])
+              for k in sets for h, x in enumerate(v["above_floor_" + k].split(","))))
 sys.exit(0 if ok else 1)
 PYEOF
 
