@@ -169,12 +169,10 @@ static void test_reference_case(void **state)
     for (size_t h = 0; h < 5; h++) assert_true(pre->fault_orders[h].sharpness > 0.92);
     assert_true(hi[1] < hi[0] - 0.15 && hi[2] < hi[0] - 0.15);
     /* in the Hz envelope spectrum the 66 % speed fluctuation spreads the fault line over +/- 27 Hz,
-     * beyond the +/- 4.2 Hz band, and its flanks: no line stands above the floor there, and a note
-     * says so (the paper's point: order tracking is needed) */
+     * beyond the +/- 4.2 Hz band, and its flanks: no line stands above the floor there (the
+     * paper's point: order tracking is needed); flagged, without a note (analysis.h) */
     assert_false(E->above_floor);
-    int noted = 0;
-    for (size_t i = 0; i < R->n_notes; i++) noted |= strstr(R->notes[i], "envelope spectrum: no fault line at 1x") != NULL;
-    assert_true(noted);
+    for (size_t i = 0; i < R->n_notes; i++) assert_null(strstr(R->notes[i], "no fault line"));
     /* Sec. 3.1.1: mean period 0.0123 s, mask at fs / round(T fs) = 25000 / 307 Hz */
     assert_true(R->has_mask);
     assert_string_equal(R->mask_period_source, "impacts");

@@ -32,8 +32,9 @@
  *     is 0.25 x the mean shaft speed around h x the fault frequency, one Hz bin), for h = 1 ..
  *     fault.lines.harmonics (default 5: the smearing of reconstructed markers grows with h and
  *     shows at 3x-5x, Sec. 3.2.5); with it the band's noise floor (its median) and whether the
- *     largest bin is above it (order.h: reb_sharpness_measure). A fundamental whose largest bin is
- *     not above the floor gets a note: its "peak" is a noise bin, not the line. On long records
+ *     largest bin is above it (order.h: reb_sharpness_measure). A marker set's fundamental whose
+ *     largest bin is not above the floor gets a note: its "peak" is a noise bin, not the line
+ *     (the Hz envelope spectrum's only the flag: under a fluctuating speed it is rarely a line). On long records
  *     the sharpness of any line whose phase wanders against the markers falls (order.h: it is
  *     the share within one bin, and bins narrow as 1 / record length);
  *   - mask: period = the mean interval of the true impacts, else 1 / fault frequency; bands found
@@ -246,7 +247,7 @@ typedef struct {
     double floor_threshold; /* the factor over the floor a noise maximum exceeds with probability 0.01 */
     int above_floor;       /* 1: peak_amplitude >= floor_threshold x noise_floor, a line; 0: the peak is
                               not above the band's noise floor, peak and sharpness describe noise (a
-                              note says so for the fundamental); NaN-sharpness lines give 0 */
+                              note says so for a marker set's fundamental); NaN sharpness gives 0 */
 } reb_pipeline_line;
 
 typedef enum {

@@ -46,7 +46,7 @@ struct reb_pipeline {
     reb_pipeline_set sets[REB__NSET];
     reb_pipeline_line *set_lines[REB__NSET];
     reb_pipeline_transform tr[REB__NTRANSFORM];
-    char note_text[REB__NOTES][256];
+    char note_text[REB__NOTES][320];
     const char *notes[REB__NOTES];
     char unit[64];
     /* marker sets of the run: times and marker order */
@@ -754,15 +754,15 @@ static void reb__line_sharpness(reb_pipeline_line *L, const reb_sharpness *sh)
     L->above_floor = sh->above_floor;
 }
 
-/* Item of the notes: the fundamental of a spectrum (what: "envelope spectrum", "shaft markers")
- * whose largest bin near the fault line is not above the band's noise floor. */
+/* Item of the notes: the fundamental of a marker set's envelope order spectrum (what: "shaft
+ * markers") whose largest bin near the fault order is not above the band's noise floor. */
 static void reb__floor_note(reb_pipeline *p, const char *what, const reb_pipeline_line *L, const char *unit)
 {
     if (!L || L->above_floor || !isfinite(L->sharpness)) return;
-    char t[256];
+    char t[sizeof p->note_text[0]];
     snprintf(t, sizeof t,
-             "%s: no fault line at 1x: the largest bin near %.4g %s (at %.4g %s) is %.2f x the band's median, below "
-             "the noise-floor threshold %.2f; its peak and sharpness describe noise",
+             "%s: no fault line at 1x: the largest bin near %.4g %s (at %.4g %s) is %.3g x the noise floor (flanks' "
+             "median), below the threshold %.3g; its peak and sharpness describe noise",
              what, L->nominal, unit, L->sharpness_peak, unit,
              L->noise_floor > 0.0 ? L->peak_amplitude / L->noise_floor : INFINITY, L->floor_threshold);
     reb__note(p, t);
@@ -809,8 +809,9 @@ static int reb__lines(reb_pipeline *p, const double *amp, size_t nb, double df)
     }
     free(ln);
     if (rc) return rc;
+    /* no note for the Hz spectrum: under a fluctuating speed its fundamental is rarely above the
+     * floor (that is why orders are tracked); above_floor says it */
     R->envelope.lines = p->env_lines;
-    if (R->envelope.n_lines) reb__floor_note(p, "envelope spectrum", &p->env_lines[0], "Hz");
     return REB_OK;
 }
 
