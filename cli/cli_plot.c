@@ -530,12 +530,27 @@ reb_figure *cli_fig_envelope(cli_plot *cp, const char *title, const char *env_ti
                              size_t n_harm, const char *fault_name, double xmax_hz, const char *yl_env,
                              const char *yl_amp)
 {
-    reb_figure *f = cli_plot_figure(cp, 2, 950, title);
+    /* a record of many fault periods draws as a solid block: a zoom on CLI_ENV_ZOOM_PERIODS of them,
+     * from the record's middle (clear of the filters' ends), shows the impacts one by one */
+    const double dur_s = (double)n / fs_hz;
+    const int zoom = isfinite(f_fault_hz) && f_fault_hz > 0.0 && dur_s > CLI_ENV_ZOOM_MIN_S &&
+                     dur_s * f_fault_hz > 4.0 * CLI_ENV_ZOOM_PERIODS;
+    reb_figure *f = cli_plot_figure(cp, zoom ? 3 : 2, zoom ? 1300 : 950, title);
     if (f) {
         reb_panel *p = reb_figure_panel(f, 0);
         cli_plot_labels(cp, p, "Time [s]", yl_env, env_title);
         cli_plot_line(cp, p, 0.0, 1.0 / fs_hz, env, n, NULL, 0);
-        p = reb_figure_panel(f, 1);
+        if (zoom) {
+            const double t0 = 0.5 * dur_s, t1 = t0 + CLI_ENV_ZOOM_PERIODS / f_fault_hz;
+            const size_t i0 = (size_t)(t0 * fs_hz), i1 = (size_t)fmin((double)n, ceil(t1 * fs_hz) + 1.0);
+            char zt[160];
+            snprintf(zt, sizeof zt, "zoom: %d %s periods (1 / %.4g Hz) from %.3f s", CLI_ENV_ZOOM_PERIODS, fault_name,
+                     f_fault_hz, t0);
+            p = reb_figure_panel(f, 1);
+            cli_plot_labels(cp, p, "Time [s]", yl_env, zt);
+            cli_plot_line(cp, p, (double)i0 / fs_hz, 1.0 / fs_hz, env + i0, i1 - i0, NULL, 0);
+        }
+        p = reb_figure_panel(f, zoom ? 2 : 1);
         char sub[96];
         snprintf(sub, sizeof sub, "envelope spectrum (%.3g Hz bins)", df_hz);
         cli_plot_labels(cp, p, "Frequency [Hz]", yl_amp, sub);

@@ -118,7 +118,12 @@ reb_figure *cli_fig_markers_over(cli_plot *cp, const char *title, const cli_seri
 void cli_panel_spectrum(cli_plot *cp, reb_panel *p, const double *amp, size_t nb, double df_hz, const char *label,
                         const char *title, const char *ylabel, reb_series_style style);
 /* Envelope (top) and envelope spectrum up to xmax_hz with n_harm harmonics of f_fault_hz marked, and
- * any further ones in view (bottom; none when f_fault_hz is not finite) (Fig. 15). */
+ * any further ones in view (bottom; none when f_fault_hz is not finite) (Fig. 15). A record longer
+ * than CLI_ENV_ZOOM_MIN_S s with a fault frequency and at least 4 x CLI_ENV_ZOOM_PERIODS fault
+ * periods gets a middle panel: the envelope over CLI_ENV_ZOOM_PERIODS fault periods from the
+ * record's middle (a 10 s record otherwise draws as a solid block). */
+#define CLI_ENV_ZOOM_MIN_S 2.0
+#define CLI_ENV_ZOOM_PERIODS 5
 reb_figure *cli_fig_envelope(cli_plot *cp, const char *title, const char *env_title, const double *env, size_t n,
                              double fs_hz, const double *eamp, size_t nb, double df_hz, double f_fault_hz,
                              size_t n_harm, const char *fault_name, double xmax_hz, const char *yl_env,

@@ -628,6 +628,12 @@ static void fig_trimmed(paper *P, const data *D, double fs)
     static const double len_s[4] = {0.5, 0.2, 0.05, 0.01};
     reb_figure *f5 = cli_plot_figure(&P->plot, 4, 1100, "Fig. 5 - The base pulse trimmed to 0.5, 0.2, 0.05 and 0.01 s");
     reb_figure *f6 = cli_plot_figure(&P->plot, 4, 1100, "Fig. 6 - Amplitude spectra of the trimmed pulses");
+    /* one dB axis for the four panels (the largest bin of them all, 100 dB down), so that the level
+     * change with the length reads off the axis instead of each panel scaling itself */
+    double top = 0.0;
+    for (size_t k = 0; k < 4; k++)
+        for (size_t i = 0; i < D->trim_n[k] / 2 + 1; i++) top = fmax(top, fabs(D->trim_amp[k][i]));
+    const double top_db = top > 0.0 ? 20.0 * log10(top) : 0.0;
     for (size_t k = 0; k < 4 && f5 && f6 && !P->rc; k++) {
         size_t m = D->trim_n[k];
         char title[128], lab[64];
@@ -639,13 +645,15 @@ static void fig_trimmed(paper *P, const data *D, double fs)
         snprintf(lab, sizeof lab, "%g Hz bins", fs / (double)m);
         cli_panel_spectrum(&P->plot, reb_figure_panel(f6, k), D->trim_amp[k], m / 2 + 1, fs / (double)m, lab, title,
                            P->yl_db, m < 1000 ? REB_STYLE_LINE_MARKERS : REB_STYLE_LINE);
+        if (top > 0.0) cli_plot_ck(&P->plot, reb_panel_set_ylim(reb_figure_panel(f6, k), top_db - 100.0, top_db + 5.0), "ylim");
     }
     save_fig(P, f5, 5, "fig05_trimmed",
              "The base pulse trimmed to 0.5, 0.2, 0.05 and 0.01 s (Sec. 2.3: a pulse is trimmed to its "
              "impact period).");
     save_fig(P, f6, 6, "fig06_trimmed_spectra",
-             "One-sided amplitude spectra (no window) of the trimmed pulses: the resolution fs/n coarsens "
-             "from 2 Hz to 100 Hz as the pulse gets shorter.");
+             "One-sided amplitude spectra (no window) of the trimmed pulses, on one dB axis: the resolution fs/n "
+             "coarsens from 2 Hz to 100 Hz as the pulse gets shorter, and the level rises (the one-sided "
+             "amplitude 2|X|/n of a decaying pulse grows as n shrinks to its ringing time).");
 }
 
 static void fig_pulse(paper *P, const data *D, double fs)

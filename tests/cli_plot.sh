@@ -51,6 +51,11 @@ run_ok "analyze --plot" analyze "$g" -o "$a" --brief --plot
 [ "$(figures_in "$a")" = "plot_envelope.png plot_envelope.svg plot_marker_speed.png plot_marker_speed.svg plot_order_spectra.png plot_order_spectra.svg plot_spectrum.png plot_spectrum.svg " ] \
     || bad "analyze --plot: unexpected figure set: $(figures_in "$a")"
 specs="$specs $a/plot_spectrum:650 $a/plot_envelope:950 $a/plot_marker_speed:650 $a/plot_order_spectra:1100:pixels"
+# a record of many fault periods (3 s, 244 BPFO periods) gets the envelope's zoom panel on 5 of
+# them (issue 10 item 9: a 10 s envelope drew as a solid block): three panels, 1300 high
+run_ok "generate 3 s" generate -o "$tmp/gen3" --duration 3 --quiet
+run_ok "analyze --plot (3 s)" analyze "$tmp/gen3" -o "$tmp/ana3" --brief --plot
+specs="$specs $tmp/ana3/plot_envelope:1300:pixels"
 run_ok "analyze" analyze "$tmp/gen0" -o "$tmp/ana0" --brief --quiet
 [ -z "$(figures_in "$tmp/ana0")" ] || bad "analyze without --plot wrote figures: $(figures_in "$tmp/ana0")"
 [ -f "$tmp/ana0/summary.json" ] || bad "analyze: no summary.json"
