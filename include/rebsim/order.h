@@ -124,10 +124,12 @@ void reb_order_destroy(reb_order_analysis *o);
  * the markers - the 2 % impact jitter accumulates as a random walk against the shaft angle, so
  * every reconstructed marker set sees it, however exact its speed - has a Lorentzian shape of
  * half width Gamma_h = pi h^2 order sigma^2 orders (harmonic h, jitter sigma; 0.0061 order at 1x
- * for the paper's 4.88 and 2 %), independent of the record length. Its sharpness is then about
- * arctan(1.5 bin / Gamma_h) / arctan(half_band / Gamma_h): near 1 while a bin is wider than
- * Gamma_h (1 s: 0.06 order), about 0.15 at 60 s (0.001-order bins) and 0.02 at 10 min (1e-4;
- * 0.03 measured on such a record), with the markers unchanged. It compares the line with the record's resolution; a low value on a long
+ * for the paper's 4.88 and 2 %), independent of the record length. Its sharpness is then of the
+ * order of arctan(1.5 bin / Gamma_h) / arctan(half_band / Gamma_h) (an estimate: 0.15 at 60 s,
+ * 0.016 at 10 min): near 1 while a bin is wider than Gamma_h (1 s: 0.06 order), and falling as
+ * bins narrow, faster at higher harmonics, with the markers unchanged. Measured on the reference
+ * case at 60 s (0.001-order bins): shaft / bearing-rate markers 0.27 / 0.25 at 1x, 0.02-0.06 at
+ * 2x-5x, with a bearing-rate speed error of 0.004 Hz; 0.03 at 10 min. It compares the line with the record's resolution; a low value on a long
  * record says the line is narrower than the band but wider than a bin, not that the markers
  * failed (their speed error says that). Pre-generated markers follow the impacts themselves and
  * keep their lines within a bin at any length.
