@@ -72,7 +72,9 @@ def _default_fs():
 
 def builtin(fs=None):
     """The built-in SYNTHETIC stand-in pulse at ``fs`` Hz (default {fs} Hz, the reference case's):
-    six damped modes (1.85 kHz dominant) hit by a 0.1 ms half-sine, 0.5 s, 50 g peak, as a 24-bit
+    six damped housing modes (1.85 kHz dominant) and a 20 Hz mount mode (which makes the FRF
+    amplitude law vary over shaft speeds: 0.59 .. 1.49 over 11-22 Hz) hit by a 0.1 ms half-sine,
+    0.5 s, 50 g peak, as a 24-bit
     ADC of +/-55 g would record it. NOT a measurement: labelled SYNTHETIC (``Pulse.synthetic``,
     ``Pulse.label``) and so in every meta.json it reaches. Written by the library straight into the
     returned array."""
