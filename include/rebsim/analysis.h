@@ -243,7 +243,7 @@ typedef struct {
     double sharpness_peak; /* position of the largest bin within the sharpness band */
     double peak_to_mean;   /* that bin's amplitude / the band's mean amplitude */
     double peak_amplitude; /* that bin's amplitude */
-    double noise_floor;    /* median amplitude over the sharpness band (order.h) */
+    double noise_floor;    /* lower median amplitude of the flanks beside the band (order.h) */
     double floor_threshold; /* the factor over the floor a noise maximum exceeds with probability 0.01 */
     int above_floor;       /* 1: peak_amplitude >= floor_threshold x noise_floor, a line; 0: the peak is
                               not above the band's noise floor, peak and sharpness describe noise (a
