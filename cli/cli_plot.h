@@ -119,7 +119,12 @@ reb_figure *cli_fig_markers_over(cli_plot *cp, const char *title, const cli_seri
 void cli_panel_spectrum(cli_plot *cp, reb_panel *p, const double *amp, size_t nb, double df_hz, const char *label,
                         const char *title, const char *ylabel, reb_series_style style);
 /* Envelope (top) and envelope spectrum up to xmax_hz with n_harm harmonics of f_fault_hz marked, and
- * any further ones in view (bottom; none when f_fault_hz is not finite) (Fig. 15). */
+ * any further ones in view (bottom; none when f_fault_hz is not finite) (Fig. 15). A record longer
+ * than CLI_ENV_ZOOM_MIN_S s with a fault frequency and at least 4 x CLI_ENV_ZOOM_PERIODS fault
+ * periods gets a middle panel: the envelope over CLI_ENV_ZOOM_PERIODS fault periods from the
+ * record's middle (a 10 s record otherwise draws as a solid block). */
+#define CLI_ENV_ZOOM_MIN_S 2.0
+#define CLI_ENV_ZOOM_PERIODS 5
 reb_figure *cli_fig_envelope(cli_plot *cp, const char *title, const char *env_title, const double *env, size_t n,
                              double fs_hz, const double *eamp, size_t nb, double df_hz, double f_fault_hz,
                              size_t n_harm, const char *fault_name, double xmax_hz, const char *yl_env,
@@ -144,10 +149,11 @@ void cli_panel_order_spectrum(cli_plot *cp, reb_panel *p, const double *amp, siz
 void cli_panel_map(cli_plot *cp, reb_panel *p, const double *z, size_t nx, size_t ny, double x0, double dx, double y0,
                    double dy, const char *xlabel, const char *ylabel, const char *title, const char *bar_label);
 /* Hits of a recording x[n] with the chosen one and the saturated ones marked (top) and the chosen
- * hit cut[n_cut] with the legend cut_label (bottom) (Fig. 3). what: title of the top panel (escaped here). */
+ * hit cut[n_cut], cut from cut_start_s in the recording, with the legend cut_label (bottom) (Fig. 3).
+ * what: title of the top panel (escaped here). */
 reb_figure *cli_fig_hits(cli_plot *cp, const char *title, const char *what, const double *x, size_t n, double fs_hz,
                          const reb_hit *hits, size_t nh, size_t chosen, const double *cut, size_t n_cut,
-                         const char *cut_label, const char *ylabel);
+                         double cut_start_s, const char *cut_label, const char *ylabel);
 /* The ADC's range +/- full_scale (sample units) as dashed lines over the recording of a
  * cli_fig_hits figure, so a saturated hit is seen to reach it; nothing when full_scale <= 0. */
 void cli_hits_full_scale(cli_plot *cp, reb_figure *f, double full_scale);

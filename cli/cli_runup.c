@@ -123,9 +123,8 @@ int cli_runup_load(const char *cmd, cli_runup_signal *s)
     ro.fs_hz = s->fs_hz;
     ro.variable = s->variable;
     ro.channel = s->channel;
-    int rc = reb_signal_read(&s->sig, s->sig_path, &ro);
-    if (rc != REB_OK) return cli_lib_error(cmd, "signal", rc), -1;
-    if (!s->channel_given && !s->from_folder && cli_check_mono(cmd, s->sig_path, &ro) != 0) return -1;
+    if (cli_read_signal(cmd, "signal", s->sig_path, &ro, s->channel_given || s->from_folder, &s->sig) != 0) return -1;
+    int rc;
     if (s->bearing || s->fault) {
         const reb_bearing_entry *e = NULL;
         reb_fault_kind kind;

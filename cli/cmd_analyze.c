@@ -45,19 +45,22 @@ static const cli_opt opts[] = {
     {"min-bw", 1, O_MIN_BW}, {"limits", 1, O_LIMITS}, {"prewhiten", 0, O_PREWHITEN}, {NULL, 0, 0},
 };
 
-/* The pipeline's configuration fields and the options that set them (messages name the option). */
-static const char *const fields[][2] = {
-    {"spectrum.window", "--window"}, {"spectrum.welch_segment", "--welch"}, {"mask.bands", "--bands"},
-    {"mask.floor_db", "--mask-floor"}, {"envelope.hp_hz", "--hp"}, {"envelope.bp_hi_hz", "--band-hi"},
-    {"envelope.lp_hz", "--lp"}, {"envelope.order", "--filter-order"}, {"envelope.lp_order", "--filter-order"},
-    {"fault.order", "--order"}, {"fault.bearing", "--bearing"}, {"fault.harmonics", "--harmonics"},
-    {"fault.tol_rel", "--tol"}, {"tacho.threshold", "--tacho-threshold"}, {"tacho.hysteresis", "--tacho-hysteresis"},
-    {"tacho.pulses_per_rev", "--tacho-ppr"}, {"order.samples_per_cycle", "--spc"},
-    {"order.antialias_hz", "--antialias"}, {"threads", "--threads"}, {"fs_hz", "--fs"},
-    {"input.marker_order", "--marker-order"}, {"input.rpm", "--rpm"}, {"input.marker_array", "--markers"},
-    {"input.tacho", "--tacho"}, {"input.speed_hz", "--speed"}, {"band.levels", "--levels"},
-    {"band.min_bw_hz", "--min-bw"}, {"band.f_lo_hz", "--limits"}, {"band.f_hi_hz", "--limits"},
-    {"band.select", "--band"}, {"band", "--band auto"}, {"diagnose.bearing", "the bearing geometry"},
+/* The pipeline's configuration fields, the read options, and the options that set them (every
+ * library message names the option: cli_set_names). */
+static const cli_field fields[] = {
+    {"spectrum.window", "--window", 0}, {"spectrum.welch_segment", "--welch", 0}, {"mask.bands", "--bands", 0},
+    {"mask.floor_db", "--mask-floor", 0}, {"envelope.hp_hz", "--hp", 0}, {"envelope.bp_hi_hz", "--band-hi", 0},
+    {"envelope.lp_hz", "--lp", 0}, {"envelope.order", "--filter-order", 0}, {"envelope.lp_order", "--filter-order", 0},
+    {"fault.order", "--order", 0}, {"fault.bearing", "--bearing", 0}, {"fault.harmonics", "--harmonics", 0},
+    {"fault.tol_rel", "--tol", 0}, {"tacho.threshold", "--tacho-threshold", 0},
+    {"tacho.hysteresis", "--tacho-hysteresis", 0}, {"tacho.pulses_per_rev", "--tacho-ppr", 0},
+    {"order.samples_per_cycle", "--spc", 0}, {"order.antialias_hz", "--antialias", 0}, {"threads", "--threads", 1},
+    {"fs_hz", "--fs", 0}, {"input.marker_order", "--marker-order", 0}, {"input.rpm", "--rpm", 0},
+    {"input.marker_array", "--markers", 0}, {"input.tacho", "--tacho", 0}, {"input.speed_hz", "--speed", 0},
+    {"reb_read_options.fs_hz", "--fs", 0}, {"reb_read_options.variable", "--variable", 0},
+    {"reb_read_options.channel", "--channel", 0}, {"band.levels", "--levels", 0}, {"band.min_bw_hz", "--min-bw", 0},
+    {"band.f_lo_hz", "--limits", 0}, {"band.f_hi_hz", "--limits", 0}, {"band.select", "--band", 0},
+    {"band", "--band auto", 0}, {"diagnose.bearing", "the bearing geometry", 0},
 };
 
 
@@ -100,7 +103,8 @@ static void help(void)
         "input:\n"
         "  --fs HZ                 sample rate in Hz (needed for .f32/.f64, text without time, .mat)\n"
         "  --variable NAME         .mat variable or text column of the signal [the only one]\n"
-        "  --channel N             audio channel / text column, 0-based [0; required for multi-channel audio]\n"
+        "  --channel N             audio channel / text column / .npy row / .mat column, 0-based [0; required\n"
+        "                          when the file holds several]\n"
         "speed information (at most one of --markers/--tacho/--speed/--rpm, plus the folder's):\n"
         "  --markers F             pre-generated markers: an array file (1.0 at each pulse start, same\n"
         "                          rate and length as SIGNAL) or a CSV with a column t_s (times in s)\n"
@@ -662,6 +666,9 @@ int analyze_run(args *a)
     reb_pipeline *pl = NULL;
     char *summary = NULL, *input_json = NULL, *line = NULL;
     json_t *jin = json_object();
+    /* every library message names the option (cli_set_names; reset before returning) */
+    const cli_names names = {fields, sizeof fields / sizeof fields[0], 0, {a->input, a->outdir, a->pulse, a->speed}};
+    cli_set_names(&names);
 
     if (is_dir(a->input) && load_folder(a) != 0) goto done;
     const char *sig_path = a->from_folder ? a->sig_path : a->input;
@@ -669,11 +676,7 @@ int analyze_run(args *a)
     ro.fs_hz = a->fs_hz;
     ro.variable = a->variable;
     ro.channel = a->channel;
-    if ((rc = reb_signal_read(&sig, sig_path, &ro)) != REB_OK) {
-        cli_lib_error(CMD, "signal", rc);
-        goto done;
-    }
-    if (!a->channel_given && !a->from_folder && cli_check_mono(CMD, sig_path, &ro) != 0) goto done;
+    if (cli_read_signal(CMD, "signal", sig_path, &ro, a->channel_given || a->from_folder, &sig) != 0) goto done;
     const size_t n = sig.n;
     const double fs = sig.fs_hz;
     if (n < 4) {
@@ -817,7 +820,7 @@ int analyze_run(args *a)
         const char *msg = reb_last_error(), *tl = "input.tacholess: ";
         const char *opt = strncmp(msg, tl, strlen(tl)) == 0 ? cli_tacholess_option_of(msg + strlen(tl)) : NULL;
         if (opt) cli_error(CMD, "%s (%s)", msg + strlen(tl), opt);
-        else cli_pipeline_error(CMD, "analysis", rc, fields, sizeof fields / sizeof *fields);
+        else cli_pipeline_error(CMD, "analysis", rc);
         goto done;
     }
     const reb_pipeline_report *R = reb_pipeline_report_get(pl);
@@ -867,6 +870,7 @@ done:
     reb_signal_free(&pulse);
     free(mtimes);
     free(imp);
+    cli_set_names(NULL);
     return status;
 }
 

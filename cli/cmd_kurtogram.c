@@ -222,11 +222,7 @@ int cmd_kurtogram(int argc, char **argv)
     ro.variable = a.variable;
     ro.channel = a.channel;
     reb_signal sig = {NULL, 0, 0};
-    if (reb_signal_read(&sig, sig_path, &ro) != REB_OK) return cli_lib_error(CMD, sig_path, REB_EINVAL);
-    if (!a.channel_given && cli_check_mono(CMD, sig_path, &ro)) {
-        reb_signal_free(&sig);
-        return REB_EXIT_USAGE;
-    }
+    if (cli_read_signal(CMD, "signal", sig_path, &ro, a.channel_given || is_dir(a.input), &sig) != 0) return REB_EXIT_FAIL;
     int code = REB_EXIT_OK, rc = REB_OK;
     const double fs = sig.fs_hz;
     reb_kurtogram *k = NULL;

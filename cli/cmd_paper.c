@@ -111,7 +111,12 @@ typedef struct {
     const char *pulse_path;
     const char *recording_path;
     double fs_in_hz;   /* rate of a raw pulse/recording file; 0 = from the file */
+    size_t channel;    /* channel of a multi-channel pulse or recording (--channel) */
+    int channel_given;
+    const char *variable; /* .mat variable or text column (--variable) */
 } params;
+
+#define PAPER_H 5 /* harmonics of the fault order reported: the smearing grows with h (Sec. 3.2.5) */
 
 /* The report's numbers: the generator's (impacts, speed), the pulse workshop's (hits, decay) and
  * the analysis pipeline's (everything of Sec. 3), all computed before the first figure. */
@@ -126,9 +131,15 @@ typedef struct {
     double err_rms_hz[3];
     int have_err;
     double peak_order[3], sharpness[3]; /* envelope order spectra: pre-generated, shaft, bearing-rate */
+    int above_floor[3];                 /* the 1x peak stands above the band's noise floor */
+    double sharp_h[3][PAPER_H];         /* sharpness of the fault order's harmonics 1x-5x, per set */
+    int above_h[3][PAPER_H];
+    size_t n_h[3];
     int have_order;
+    double amp_min, amp_max;            /* the FRF amplitude law over the impacts (Fig. 12) */
+    double amp_at_min, amp_at_max;      /* H(f) / H(f_mean) at the lowest and highest speed */
     double hz_peak_order, hz_sharpness; /* the envelope spectrum in Hz, read in shaft orders */
-    int have_hz_sharp;
+    int have_hz_sharp, hz_above_floor;
     size_t n_hits, chosen_hit;
     int have_hits;
 } numbers;
@@ -147,18 +158,18 @@ typedef struct {
 typedef struct {
     double *pulse;
     size_t n_pulse;
-    /* Fig. 3: the hit recording (measured, or simulated from the built-in pulse), its hits and the
-     * chosen one cut (the base pulse itself when the recording is measured) */
+    /* Fig. 3: the hit recording (measured, at its own rate rec_fs, or simulated from the built-in
+     * pulse), its hits and the chosen one cut by reb_pulse_select, as rebsim pulse select cuts it
+     * (with a measured recording, resampled to the run's rate, the base pulse) */
     double *rec;
     size_t n_rec;
+    double rec_fs;
     double rec_full_scale;
     char rec_what[400];
     int rec_gives_pulse;
-    reb_hit *hits;
-    size_t nh;
-    double *cut;
-    size_t n_cut;
-    /* Fig. 4: the chosen hit in the recording up to the next hit (DC removed), or the pulse */
+    reb_pulse_selection sel;
+    /* Fig. 4: the chosen hit in the recording from the cut's start up to the next hit (DC removed,
+     * at rec_fs), or the pulse (at the run's rate) */
     double *decay_rec;
     size_t decay_rec_n;
     double decay_noise_rms;
@@ -187,6 +198,8 @@ typedef struct {
     /* y-axis labels: "g" for the built-in pulse, the file's own unit otherwise */
     char yl_acc[64], yl_db[64], yl_rms[80], yl_frf[80], yl_env[64], yl_amp[64];
     numbers num;
+    char warn[CLI_PULSE_WARNINGS_MAX][400]; /* the base pulse's warnings (stderr and the report) */
+    size_t n_warn;
 } paper;
 
 /* The three marker sets of the paper, in the order of numbers' arrays. */
@@ -260,32 +273,32 @@ static double *simulated_recording(const double *pulse, size_t n_pulse, double f
     return x;
 }
 
-/* Find and rate the hits of D->rec, choose one and cut it; with rec_gives_pulse the cut is the
- * base pulse and Fig. 4 measures the decay on the hit in the recording. */
-static int compute_hits(paper *P, data *D, double fs)
+/* Find, rate and choose the hits of D->rec (at D->rec_fs) and cut the chosen one: reb_pulse_select
+ * with its defaults, the very procedure of rebsim pulse select (0.5 ms pre-trigger, to the decay, DC
+ * removed). With rec_gives_pulse the cut, resampled to the run's rate fs, is the base pulse (the
+ * same samples as `rebsim pulse select REC -o P.mat` read back by --pulse P.mat) and Fig. 4
+ * measures the decay on the hit in the recording. */
+static int select_hit(paper *P, data *D, double fs)
 {
-    reb_hit_config hc = reb_hit_config_default(fs);
-    hc.full_scale = D->rec_full_scale;
-    reb_recording_stats st;
-    size_t chosen = 0;
-    int rc = reb_hits_find(D->rec, D->n_rec, &hc, &D->hits, &D->nh, &st);
-    if (rc) return fail_lib(P, "finding the hits", rc);
-    if ((rc = reb_hits_choose(D->hits, D->nh, &chosen))) return fail_lib(P, "choosing a hit", rc);
-    P->num.n_hits = D->nh;
-    P->num.chosen_hit = chosen;
+    reb_pulse_select_config sc = reb_pulse_select_config_default(D->rec_fs);
+    sc.hits.full_scale = D->rec_full_scale;
+    int rc = reb_pulse_select(D->rec, D->n_rec, NULL, &sc, &D->sel);
+    if (rc) return fail_lib(P, "selecting the hit", rc);
+    const reb_pulse_selection *s = &D->sel;
+    P->num.n_hits = s->n_hits;
+    P->num.chosen_hit = s->chosen;
     P->num.have_hits = 1;
-    rc = reb_pulse_cut(D->rec, D->n_rec, fs, &D->hits[chosen], st.dc, 0.0, 0.0, &D->cut, &D->n_cut);
-    if (rc) return fail_lib(P, "cutting the chosen hit", rc);
     if (!D->rec_gives_pulse) return 0;
-    if (!(D->pulse = malloc(D->n_cut * sizeof *D->pulse))) return fail_oom(P);
-    memcpy(D->pulse, D->cut, D->n_cut * sizeof *D->pulse);
-    D->n_pulse = D->n_cut;
-    size_t s0 = D->hits[chosen].onset, s1 = chosen + 1 < D->nh ? D->hits[chosen + 1].onset : D->n_rec;
-    D->decay_rec = malloc((s1 - s0) * sizeof *D->decay_rec);
+    if ((rc = reb_resample(s->pulse, s->n_pulse, D->rec_fs, fs, &D->pulse, &D->n_pulse)))
+        return fail_lib(P, "resampling the chosen hit", rc);
+    P->n_warn = cli_pulse_warnings(s, D->rec_fs, P->warn);
+    const size_t s0 = (size_t)llround(s->start_s * D->rec_fs);
+    const size_t s1 = s->chosen + 1 < s->n_hits ? s->hits[s->chosen + 1].onset : D->n_rec;
+    D->decay_rec = s1 > s0 ? malloc((s1 - s0) * sizeof *D->decay_rec) : NULL;
     if (D->decay_rec) { /* without memory, Fig. 4 falls back to the cut pulse */
-        for (size_t i = s0; i < s1; i++) D->decay_rec[i - s0] = D->rec[i] - st.dc;
+        for (size_t i = s0; i < s1; i++) D->decay_rec[i - s0] = D->rec[i] - s->stats.dc;
         D->decay_rec_n = s1 - s0;
-        D->decay_noise_rms = st.noise_rms;
+        D->decay_noise_rms = s->stats.noise_rms;
     }
     return 0;
 }
@@ -294,33 +307,15 @@ static int read_input(paper *P, const params *pa, const char *path, reb_signal *
 {
     reb_read_options ro = reb_read_options_default();
     ro.fs_hz = pa->fs_in_hz;
-    int rc = reb_signal_read(sig, path, &ro);
-    if (!rc && sig->fs_hz != pa->fs_hz) {
-        double *y = NULL;
-        size_t ny = 0;
-        rc = reb_resample(sig->x, sig->n, sig->fs_hz, pa->fs_hz, &y, &ny);
-        if (!rc) {
-            free(sig->x);
-            sig->x = y;
-            sig->n = ny;
-            sig->fs_hz = pa->fs_hz;
-        }
-    }
-    if (rc) {
-        reb_signal_free(sig);
-        /* the library names the generic --fs; this command's option is --fs-in */
-        if (!(pa->fs_in_hz > 0.0) && strstr(reb_last_error(), "give it with --fs")) {
-            cli_error(CMD, "%s: the file does not state its sampling rate: give it with --fs-in HZ", path);
-            P->rc = REB_EXIT_FAIL;
-            return P->rc;
-        }
-        return fail_lib(P, "input file", rc); /* the detail names the path */
-    }
-    return 0;
+    ro.channel = pa->channel;
+    ro.variable = pa->variable;
+    if (cli_read_signal(CMD, "input file", path, &ro, pa->channel_given, sig) != 0) P->rc = REB_EXIT_FAIL;
+    return P->rc;
 }
 
-/* The base pulse: a file (--pulse), the chosen hit of a recording (--recording) or the built-in
- * SYNTHETIC pulse; the hit recording of Fig. 3, measured or simulated with the built-in pulse. */
+/* The base pulse: a file (--pulse, resampled to the run's rate), the chosen hit of a recording
+ * (--recording: cut at the recording's rate, then resampled) or the built-in SYNTHETIC pulse; the
+ * hit recording of Fig. 3, measured or simulated with the built-in pulse. */
 static int compute_pulse(paper *P, const params *pa, data *D)
 {
     char tail[64];
@@ -332,24 +327,31 @@ static int compute_pulse(paper *P, const params *pa, data *D)
         P->synthetic = 0;
         set_units(P, "unit of the file");
         cli_plot_set_footer(&P->plot, 0, pa->pulse_path ? "file" : "chosen hit of", path, tail);
+        char chan[64] = "";
+        if (pa->channel_given) snprintf(chan, sizeof chan, ", channel %zu", pa->channel);
         if (pa->pulse_path) {
-            D->pulse = sig.x;
-            D->n_pulse = sig.n;
-            snprintf(P->provenance, sizeof P->provenance,
-                     "read from the file %s (used as given, resampled to %g Hz where needed)", path, pa->fs_hz);
+            int rc = reb_resample(sig.x, sig.n, sig.fs_hz, pa->fs_hz, &D->pulse, &D->n_pulse);
+            snprintf(P->provenance, sizeof P->provenance, "read from the file %s%s%s%s (%g Hz, used as given%s)", path,
+                     chan, pa->variable ? ", variable " : "", pa->variable ? pa->variable : "", sig.fs_hz,
+                     sig.fs_hz != pa->fs_hz ? ", resampled to the run's rate" : "");
+            reb_signal_free(&sig);
+            if (rc) return fail_lib(P, "resampling the pulse", rc);
             note_missing(P, 3, "the pulse was given directly with --pulse: no hit recording");
             return 0;
         }
         D->rec = sig.x;
         D->n_rec = sig.n;
+        D->rec_fs = sig.fs_hz;
         D->rec_full_scale = 0.0;
         D->rec_gives_pulse = 1;
-        snprintf(D->rec_what, sizeof D->rec_what, "hit recording %.300s", path);
-        if (compute_hits(P, D, pa->fs_hz)) return P->rc;
+        snprintf(D->rec_what, sizeof D->rec_what, "hit recording %.300s%s", path, chan);
+        if (select_hit(P, D, pa->fs_hz)) return P->rc;
         snprintf(P->provenance, sizeof P->provenance,
-                 "measured: hit %zu of %zu chosen from the recording %s, cut from its onset to its decay "
-                 "(resampled to %g Hz where needed)",
-                 P->num.chosen_hit + 1, P->num.n_hits, path, pa->fs_hz);
+                 "measured: hit %zu of %zu chosen from the recording %s%s%s%s (%g Hz), cut by reb_pulse_select as "
+                 "rebsim pulse select cuts it (%g ms before its onset to its decay, DC removed)%s",
+                 P->num.chosen_hit + 1, P->num.n_hits, path, chan, pa->variable ? ", variable " : "",
+                 pa->variable ? pa->variable : "", D->rec_fs, 1e3 * reb_pulse_select_config_default(1.0).pre_trigger_s,
+                 D->rec_fs != pa->fs_hz ? ", then resampled to the run's rate" : "");
         return 0;
     }
     int rc = reb_pulse_builtin(pa->fs_hz, &D->pulse, &D->n_pulse);
@@ -359,9 +361,22 @@ static int compute_pulse(paper *P, const params *pa, data *D)
     snprintf(P->provenance, sizeof P->provenance, "built-in SYNTHETIC pulse - %s", reb_pulse_builtin_label());
     cli_plot_set_footer(&P->plot, 1, NULL, NULL, tail);
     if (!(D->rec = simulated_recording(D->pulse, D->n_pulse, pa->fs_hz, pa->seed, &D->n_rec))) return fail_oom(P);
+    D->rec_fs = pa->fs_hz;
     D->rec_full_scale = REB_PULSE_BUILTIN_FULL_SCALE_G;
-    snprintf(D->rec_what, sizeof D->rec_what, "SIMULATED hit recording (built-in SYNTHETIC pulse)");
-    return compute_hits(P, D, pa->fs_hz);
+    snprintf(D->rec_what, sizeof D->rec_what, "SIMULATED recording (built-in SYNTHETIC pulse)");
+    return select_hit(P, D, pa->fs_hz);
+}
+
+/* base_pulse.mat: the base pulse of the run at the run's rate, every double as used (MATLAB v5,
+ * with fs_hz), so that `rebsim generate --pulse DIR/base_pulse.mat` and any other route can take
+ * the very same samples; the built-in one is named synthetic_pulse. */
+static int write_base_pulse(paper *P, const data *D, double fs)
+{
+    reb_writer *w = NULL;
+    int rc = reb_outset_add_writer(P->set, &w, "base_pulse.mat", REB_OUT_MAT, P->synthetic ? "synthetic_pulse" : "pulse",
+                                   fs, 1);
+    if (!rc) rc = reb_writer_write(w, D->pulse, D->n_pulse);
+    return rc ? fail_lib(P, "base_pulse.mat", rc) : 0;
 }
 
 /* The decay time (Fig. 4) and the spectra of the trimmed pulses (Fig. 6). */
@@ -373,7 +388,7 @@ static int compute_pulse_numbers(paper *P, data *D, double fs)
     size_t n = D->decay_rec ? D->decay_rec_n : D->n_pulse;
     double noise = D->decay_rec ? D->decay_noise_rms : P->synthetic ? 0.001 : 0.0; /* built-in: 1 mg RMS noise */
     D->decay_noise_rms = noise;
-    int rc = reb_pulse_decay_time(x, n, fs, noise, &dc, &P->num.decay_s, &P->num.decayed);
+    int rc = reb_pulse_decay_time(x, n, D->decay_rec ? D->rec_fs : fs, noise, &dc, &P->num.decay_s, &P->num.decayed);
     if (rc) return fail_lib(P, "decay time of the pulse", rc);
     for (size_t k = 0; k < 4; k++) {
         size_t m = (size_t)lround(len_s[k] * fs);
@@ -447,6 +462,14 @@ static int compute_generate(paper *P, const params *pa, data *D)
     size_t m = h->n_imp;
     u->n_impacts = m;
     u->mean_period_s = m > 1 ? (h->imp[m - 1].t_s - h->imp[0].t_s) / (double)(m - 1) : NAN;
+    u->amp_min = INFINITY;
+    u->amp_max = -INFINITY;
+    for (size_t i = 0; i < m; i++) {
+        u->amp_min = fmin(u->amp_min, h->imp[i].amplitude);
+        u->amp_max = fmax(u->amp_max, h->imp[i].amplitude);
+    }
+    u->amp_at_min = reb_synth_amplitude_at(D->syn, lo);
+    u->amp_at_max = reb_synth_amplitude_at(D->syn, hi);
     if ((rc = reb_speed_time_at_angle(D->sp, 1.0, 0.0, &D->t_first_rev))) return fail_lib(P, "first revolution", rc);
     return 0;
 }
@@ -492,6 +515,12 @@ static int compute_analysis(paper *P, const params *pa, data *D)
         if (S->n_fault_orders) {
             u->peak_order[j] = S->fault_orders[0].peak;
             u->sharpness[j] = S->fault_orders[0].sharpness;
+            u->above_floor[j] = S->fault_orders[0].above_floor;
+            u->n_h[j] = S->n_fault_orders < PAPER_H ? S->n_fault_orders : PAPER_H;
+            for (size_t hh = 0; hh < u->n_h[j]; hh++) {
+                u->sharp_h[j][hh] = S->fault_orders[hh].sharpness;
+                u->above_h[j][hh] = S->fault_orders[hh].above_floor;
+            }
             u->have_order = 1;
         }
     }
@@ -500,6 +529,7 @@ static int compute_analysis(paper *P, const params *pa, data *D)
         u->hz_peak_order = R->envelope.lines[0].sharpness_peak / R->mean_shaft_hz;
         u->hz_sharpness = R->envelope.lines[0].sharpness;
         u->have_hz_sharp = 1;
+        u->hz_above_floor = R->envelope.lines[0].above_floor;
     }
     char *summary = NULL;
     if ((rc = reb_pipeline_summary_json(D->pl, "{\"signal\": \"the hybrid signal of rebsim paper\"}", &summary)) ||
@@ -515,8 +545,7 @@ static void data_free(data *D)
 {
     free(D->pulse);
     free(D->rec);
-    free(D->hits);
-    free(D->cut);
+    reb_pulse_selection_free(&D->sel);
     free(D->decay_rec);
     for (size_t k = 0; k < 4; k++) free(D->trim_amp[k]);
     reb_synth_destroy(D->syn);
@@ -546,11 +575,12 @@ static void save_fig(paper *P, reb_figure *f, int num, const char *name, const c
     sb_printf(&P->figs_html, " (<a href=\"%s\">SVG</a>)</figcaption></figure>\n", svg);
 }
 
-static void fig_hits(paper *P, const data *D, double fs)
+static void fig_hits(paper *P, const data *D)
 {
     if (!D->rec) return;
+    const reb_pulse_selection *s = &D->sel;
     reb_figure *f = cli_fig_hits(&P->plot, "Fig. 3 - Hits of the recording and the chosen one", D->rec_what, D->rec,
-                                 D->n_rec, fs, D->hits, D->nh, P->num.chosen_hit, D->cut, D->n_cut,
+                                 D->n_rec, D->rec_fs, s->hits, s->n_hits, s->chosen, s->pulse, s->n_pulse, s->start_s,
                                  "chosen hit, DC removed", P->yl_acc);
     cli_hits_full_scale(&P->plot, f, D->rec_full_scale);
     char cap[900];
@@ -558,7 +588,7 @@ static void fig_hits(paper *P, const data *D, double fs)
              "%s: %zu hits found (onset where the envelope jumps above the noise floor and the lagged "
              "maximum); hit %zu is chosen as the one covering the largest part of the range without "
              "saturating.%s",
-             D->rec_what, D->nh, P->num.chosen_hit + 1,
+             D->rec_what, s->n_hits, P->num.chosen_hit + 1,
              D->rec_gives_pulse ? " The cut hit is the base pulse of this run."
                                 : " This recording is SIMULATED from the built-in SYNTHETIC pulse (four scaled copies on "
                                   "1 mg noise, clipped at the +/- 55 g ADC range) to show the selection; the base "
@@ -566,15 +596,16 @@ static void fig_hits(paper *P, const data *D, double fs)
     save_fig(P, f, 3, "fig03_hits", cap);
 }
 
-static void fig_decay(paper *P, const data *D, double fs)
+static void fig_decay(paper *P, const data *D, double fs_run)
 {
+    const double fs = D->decay_rec ? D->rec_fs : fs_run;
     reb_decay_config dc = reb_decay_config_default();
     char title[160];
     if (D->decay_rec) {
         /* the pulse is cut at the decay measured in the recording, so the cut alone ends at its
          * threshold: show the hit as the recording has it, against the recording's noise */
         snprintf(title, sizeof title, "Fig. 4 - Decay of the chosen hit (the base pulse is cut at %.3f s)",
-                 (double)D->n_pulse / fs);
+                 (double)D->sel.n_pulse / fs);
     } else {
         snprintf(title, sizeof title, "Fig. 4 - Decay of the base pulse");
     }
@@ -597,6 +628,12 @@ static void fig_trimmed(paper *P, const data *D, double fs)
     static const double len_s[4] = {0.5, 0.2, 0.05, 0.01};
     reb_figure *f5 = cli_plot_figure(&P->plot, 4, 1100, "Fig. 5 - The base pulse trimmed to 0.5, 0.2, 0.05 and 0.01 s");
     reb_figure *f6 = cli_plot_figure(&P->plot, 4, 1100, "Fig. 6 - Amplitude spectra of the trimmed pulses");
+    /* one dB axis for the four panels (the largest bin of them all, 100 dB down), so that the level
+     * change with the length reads off the axis instead of each panel scaling itself */
+    double top = 0.0;
+    for (size_t k = 0; k < 4; k++)
+        for (size_t i = 0; i < D->trim_n[k] / 2 + 1; i++) top = fmax(top, fabs(D->trim_amp[k][i]));
+    const double top_db = top > 0.0 ? 20.0 * log10(top) : 0.0;
     for (size_t k = 0; k < 4 && f5 && f6 && !P->rc; k++) {
         size_t m = D->trim_n[k];
         char title[128], lab[64];
@@ -608,13 +645,15 @@ static void fig_trimmed(paper *P, const data *D, double fs)
         snprintf(lab, sizeof lab, "%g Hz bins", fs / (double)m);
         cli_panel_spectrum(&P->plot, reb_figure_panel(f6, k), D->trim_amp[k], m / 2 + 1, fs / (double)m, lab, title,
                            P->yl_db, m < 1000 ? REB_STYLE_LINE_MARKERS : REB_STYLE_LINE);
+        if (top > 0.0) cli_plot_ck(&P->plot, reb_panel_set_ylim(reb_figure_panel(f6, k), top_db - 100.0, top_db + 5.0), "ylim");
     }
     save_fig(P, f5, 5, "fig05_trimmed",
              "The base pulse trimmed to 0.5, 0.2, 0.05 and 0.01 s (Sec. 2.3: a pulse is trimmed to its "
              "impact period).");
     save_fig(P, f6, 6, "fig06_trimmed_spectra",
-             "One-sided amplitude spectra (no window) of the trimmed pulses: the resolution fs/n coarsens "
-             "from 2 Hz to 100 Hz as the pulse gets shorter.");
+             "One-sided amplitude spectra (no window) of the trimmed pulses, on one dB axis: the resolution fs/n "
+             "coarsens from 2 Hz to 100 Hz as the pulse gets shorter, and the level rises (the one-sided "
+             "amplitude 2|X|/n of a decaying pulse grows as n shrinks to its ringing time).");
 }
 
 static void fig_pulse(paper *P, const data *D, double fs)
@@ -735,6 +774,13 @@ static void fig_spectrum(paper *P, const data *D)
         return;
     }
     for (size_t k = 0; k < nm; k++) mask_c[k] = smear * mk->columns[0].x[k];
+    /* the zoom: the pulse's dominant resonance as the mask sees it (the library's mask_peak_*), its
+     * -10 dB extent widened twice on each side, at least +/- 10 mask bins */
+    const double ext = R->mask_peak_hi_hz - R->mask_peak_lo_hz, half = fmax(1.5 * ext + df_mask, 10.0 * df_mask);
+    const double z0 = fmax(0.0, R->mask_peak_hz - half), z1 = fmin(0.5 * P->pa->fs_hz, R->mask_peak_hz + half);
+    char ztitle[160];
+    snprintf(ztitle, sizeof ztitle, "around the dominant resonance, %.0f Hz (the mask's largest bin; series as above)",
+             R->mask_peak_hz);
     reb_figure *f = cli_plot_figure(&P->plot, 2, 950, "Fig. 14 - Full-resolution spectrum and the single-pulse mask");
     if (f) {
         char lab[128], lab2[128];
@@ -743,7 +789,7 @@ static void fig_spectrum(paper *P, const data *D)
         for (size_t k = 0; k < 2; k++) {
             reb_panel *p = reb_figure_panel(f, k);
             cli_panel_spectrum(&P->plot, p, sp->columns[0].x, sp->n, df, "hybrid signal",
-                               k == 0 ? "whole band, 1 Hz bins (no window)" : "around the dominant resonance (series as above)",
+                               k == 0 ? "whole band, 1 Hz bins (no window)" : ztitle,
                                P->yl_db, REB_STYLE_LINE);
             reb_series_opts o = cli_plot_opts(lab, 3, REB_STYLE_LINE_MARKERS);
             o.marker_scale = 0.7;
@@ -751,7 +797,7 @@ static void fig_spectrum(paper *P, const data *D)
             o = cli_plot_opts(lab2, 1, REB_STYLE_LINE);
             o.dashed = 1;
             cli_plot_ck(&P->plot, reb_panel_add_series_uniform(p, 0.0, df_mask, mask_c, nm, &o), "series");
-            if (k == 1) cli_plot_ck(&P->plot, reb_panel_set_xlim(p, 1000.0, 2800.0), "xlim");
+            if (k == 1) cli_plot_ck(&P->plot, reb_panel_set_xlim(p, z0, z1), "xlim");
             /* the zoom's legend would sit on the resonance it zooms into; the top one serves both */
             if (k == 1) cli_plot_ck(&P->plot, reb_panel_set_legend(p, REB_LEGEND_NONE), "legend");
         }
@@ -763,8 +809,9 @@ static void fig_spectrum(paper *P, const data *D)
              "a single pulse trimmed to the mean impact period (resolution %.1f Hz). A strictly periodic train "
              "would put lines on the mask at multiples of %.1f Hz; the speed fluctuation smears them into a "
              "continuum that follows the mask shape at the level of the same power spread over the bins "
-             "between lines (dashed).",
-             df, df_mask, df_mask);
+             "between lines (dashed). The lower panel zooms on the pulse's dominant resonance, the mask's largest "
+             "bin at %.0f Hz: %.0f to %.0f Hz.",
+             df, df_mask, df_mask, R->mask_peak_hz, z0, z1);
     save_fig(P, f, 14, "fig14_spectrum_mask", cap);
 }
 
@@ -855,6 +902,30 @@ static void fig_marker_speed(paper *P, const data *D, double fs)
              "1/order revolution over the interval) against the true speed.");
 }
 
+/* The sharpness of set j's harmonics 1x-5x joined by sep, a "*" after a peak that is not above its
+ * band's noise floor; the mean over 3x-5x in *hi (NaN with fewer harmonics). */
+static void harmonics_text(const numbers *u, int j, const char *sep, char *buf, size_t cap, double *hi)
+{
+    size_t k = 0;
+    buf[0] = '\0';
+    double sum = 0.0;
+    for (size_t h = 0; h < u->n_h[j] && k < cap; h++) {
+        int w = snprintf(buf + k, cap - k, "%s%.3f%s", h ? sep : "", u->sharp_h[j][h], u->above_h[j][h] ? "" : "*");
+        if (w < 0) break;
+        k += (size_t)w;
+        if (h >= 2) sum += u->sharp_h[j][h];
+    }
+    *hi = u->n_h[j] >= 5 ? sum / 3.0 : NAN;
+}
+
+/* "4.880 / 0.942", or the flag of a 1x peak that is not above the noise floor */
+static void order_peak_text(const numbers *u, int j, char *buf, size_t cap)
+{
+    if (u->above_floor[j]) snprintf(buf, cap, "%.3f / %.3f", u->peak_order[j], u->sharpness[j]);
+    else snprintf(buf, cap, "no line above the noise floor (largest bin at %.3f, sharpness %.3f of noise)",
+                  u->peak_order[j], u->sharpness[j]);
+}
+
 static void fig_order(paper *P, const data *D)
 {
     reb_figure *f20 = cli_plot_figure(&P->plot, 3, 1100, "Fig. 20 - Angle-domain signal (computed order tracking)");
@@ -870,8 +941,13 @@ static void fig_order(paper *P, const data *D)
         reb_panel *p = reb_figure_panel(f20, k);
         cli_plot_labels(&P->plot, p, "Shaft angle from the first marker [rev]", P->yl_acc, title);
         cli_plot_line(&P->plot, p, 0.0, sig->axis_step, sig->columns[0].x, sig->n, NULL, (int)k);
-        snprintf(title, sizeof title, "%s: peak at order %.3f, sharpness %.3f", set_name[k], P->num.peak_order[k],
-                 P->num.sharpness[k]);
+        char sh[64];
+        double hi;
+        harmonics_text(&P->num, (int)k, "/", sh, sizeof sh, &hi);
+        if (P->num.above_floor[k])
+            snprintf(title, sizeof title, "%s: peak at order %.3f; sharpness 1x-5x %s", set_name[k], P->num.peak_order[k], sh);
+        else
+            snprintf(title, sizeof title, "%s: no line above the noise floor at 1x; sharpness 1x-5x %s", set_name[k], sh);
         cli_panel_order_spectrum(&P->plot, reb_figure_panel(f21, k), sp->columns[0].x, sp->n, sp->axis_step, P->pa->order,
                                  5, "BPFO", 25.0, title, (int)k, P->yl_amp);
     }
@@ -881,11 +957,23 @@ static void fig_order(paper *P, const data *D)
              "of shaft revolutions.");
     save_fig(P, f21, 21, "fig21_order_spectra",
              "Envelope order spectra of the angle-domain signals (envelope cut-offs converted to orders by the "
-             "mean shaft speed). Sharpness = share of the line's energy in its peak bin +/- one bin within "
-             "+/- 0.25 order of BPFO.");
+             "mean shaft speed). Sharpness of each harmonic h = 1..5 = share of the line's energy in its peak "
+             "bin +/- one bin within +/- 0.25 order of h x BPFO (* = peak not above the band's noise floor): the "
+             "reconstructed markers' lines smear more with each harmonic.");
 }
 
 /* ---- report --------------------------------------------------------------------------------------- */
+
+/* One row per marker set of the per-harmonic table: name, 1x-5x, mean 3x-5x, the paper's word. */
+static void harmonics_rows(sbuf *b, const numbers *u, const char *const nm[3], const char *row_fmt)
+{
+    for (int k = 0; k < 3; k++) {
+        char t[160];
+        double hi;
+        harmonics_text(u, k, " / ", t, sizeof t, &hi);
+        sb_printf(b, row_fmt, nm[k], t, hi, k == 0 ? "sharp" : "clearly smeared");
+    }
+}
 
 static void write_report(paper *P, const params *pa)
 {
@@ -895,6 +983,11 @@ static void write_report(paper *P, const params *pa)
     sb_printf(&md, "Hybrid model of rolling-element bearing vibration (Jablonski, Energies 2022, 15, 4819), "
                    "reference case run end to end by `rebsim paper` (rebsim %s).\n\n", reb_version());
     sb_printf(&md, "**Base pulse: %s**\n\n", P->provenance);
+    if (P->n_warn) {
+        sb_printf(&md, "## WARNING: a poor base pulse\n\n");
+        for (size_t k = 0; k < P->n_warn; k++) sb_printf(&md, "- **%s**\n", P->warn[k]);
+        sb_printf(&md, "\nEvery number below is computed with this pulse.\n\n");
+    }
     sb_printf(&md, "## Key numbers\n\n| quantity | this run | paper |\n|---|---|---|\n");
     sb_printf(&md, "| impacts in %g s | %zu | 82 |\n", pa->duration_s, u->n_impacts);
     sb_printf(&md, "| mean impact period | %.5f s | 0.0123 s |\n", u->mean_period_s);
@@ -902,6 +995,9 @@ static void write_report(paper *P, const params *pa)
     sb_printf(&md, "| speed fluctuation, (max - min) / mean | %.1f %% | 60 %% |\n", u->fluctuation_pct);
     sb_printf(&md, "| shaft speed range | %.2f .. %.2f Hz (mean %.3f Hz) | 1000 rpm +/- 5.5 Hz |\n",
               u->speed_min_hz, u->speed_max_hz, u->speed_mean_hz);
+    sb_printf(&md, "| FRF amplitude law H(f_i) / H(f_mean) over the impacts (Fig. 12) | %.3f .. %.3f (%.3f at %.2f Hz, "
+                   "%.3f at %.2f Hz) | varies with the speed |\n",
+              u->amp_min, u->amp_max, u->amp_at_min, u->speed_min_hz, u->amp_at_max, u->speed_max_hz);
     sb_printf(&md, "| shaft markers (order 1) | %zu | 16 |\n", u->n_shaft_markers);
     sb_printf(&md, "| bearing-rate markers (order %g) | %zu | 80 |\n", pa->order, u->n_bearing_markers);
     sb_printf(&md, "| pre-generated markers (one per pulse) | %zu | - |\n", u->n_pregen_markers);
@@ -909,19 +1005,34 @@ static void write_report(paper *P, const params *pa)
     if (u->have_err)
         sb_printf(&md, "| speed RMS error from markers: pre-generated / shaft / bearing-rate | %.3f / %.3f / %.3f Hz | - |\n",
                   u->err_rms_hz[0], u->err_rms_hz[1], u->err_rms_hz[2]);
+    static const char *nm[3] = {"pre-generated", "shaft", "bearing-rate"};
     if (u->have_order) {
-        static const char *nm[3] = {"pre-generated", "shaft", "bearing-rate"};
-        for (size_t k = 0; k < 3; k++)
-            sb_printf(&md, "| envelope order spectrum, %s markers: peak order / sharpness | %.3f / %.3f | 4.88 / sharp line |\n",
-                      nm[k], u->peak_order[k], u->sharpness[k]);
+        for (size_t k = 0; k < 3; k++) {
+            char t[160];
+            order_peak_text(u, (int)k, t, sizeof t);
+            sb_printf(&md, "| envelope order spectrum, %s markers: peak order / sharpness at 1x | %s | 4.88 / sharp line |\n",
+                      nm[k], t);
+        }
     }
     if (u->have_hz_sharp)
-        sb_printf(&md, "| envelope spectrum in Hz (no order tracking), read in orders: peak / sharpness | %.3f / %.3f | smeared |\n",
-                  u->hz_peak_order, u->hz_sharpness);
+        sb_printf(&md, "| envelope spectrum in Hz (no order tracking), read in orders: peak / sharpness | %.3f / %.3f%s | smeared |\n",
+                  u->hz_peak_order, u->hz_sharpness,
+                  u->hz_above_floor ? "" : " (no line above the noise floor: the speed fluctuation spreads it into its flanks)");
     if (u->have_hits)
         sb_printf(&md, "| hits found / chosen (Fig. 3) | %zu / hit %zu | - |\n", u->n_hits, u->chosen_hit + 1);
-    sb_printf(&md, "\nSharpness: share of the spectral energy within +/- 0.25 order of BPFO that lies in the "
-                   "peak bin +/- one bin (1 = a clean line). The paper's 60 %% speed fluctuation corresponds to "
+    if (u->have_order) {
+        sb_printf(&md, "\n## Sharpness per harmonic of BPFO (Fig. 21)\n\n| markers | 1x / 2x / 3x / 4x / 5x | mean 3x-5x "
+                       "| paper |\n|---|---|---|---|\n");
+        harmonics_rows(&md, u, nm, "| %s | %s | %.3f | %s |\n");
+        sb_printf(&md, "\nThe reconstructed markers' timing errors shift the n-th harmonic n times as far, so their "
+                       "lines smear more with each harmonic, while the pre-generated markers keep every harmonic at "
+                       "the sharpness the FRF amplitude law leaves a line (its sidebands: about 0.95). A `*` marks a "
+                       "peak that is not above its band's noise floor (summary.json: `above_floor`).\n");
+    }
+    sb_printf(&md, "\nSharpness: share of the spectral energy within +/- 0.25 order of h x BPFO that lies in the "
+                   "peak bin +/- one bin (1 = a clean line); it compares a line with the record's resolution, so on "
+                   "long records a line whose phase wanders (the impact jitter) reads lower with the same markers "
+                   "(docs/analysis.md). The paper's 60 %% speed fluctuation corresponds to "
                    "+/- 5.5 Hz around 16.67 Hz, i.e. (max - min) / mean = 11 / 16.67 = 66 %%; the paper rounds "
                    "or uses another definition. Bearing-rate markers: the zero crossings of sin(2 pi 4.88 theta) "
                    "in 1 s are the integers below 4.88 x 16.67 = 81.3, i.e. 81 (the paper reports 80). The analysis "
@@ -929,10 +1040,20 @@ static void write_report(paper *P, const params *pa)
                    "is in summary.json.\n");
     sb_printf(&md, "\nMachine-readable: `impacts=%zu mean_period_s=%.6f mask_resolution_hz=%.3f "
                    "fluctuation_pct=%.3f shaft_markers=%zu bearing_markers=%zu pregen_markers=%zu "
-                   "peak_order=%.4f,%.4f,%.4f sharpness=%.4f,%.4f,%.4f hz_sharpness=%.4f hits=%zu chosen_hit=%zu`\n\n",
+                   "peak_order=%.4f,%.4f,%.4f sharpness=%.4f,%.4f,%.4f hz_sharpness=%.4f hits=%zu chosen_hit=%zu "
+                   "amp_min=%.4f amp_max=%.4f",
               u->n_impacts, u->mean_period_s, u->mask_resolution_hz, u->fluctuation_pct, u->n_shaft_markers,
               u->n_bearing_markers, u->n_pregen_markers, u->peak_order[0], u->peak_order[1], u->peak_order[2],
-              u->sharpness[0], u->sharpness[1], u->sharpness[2], u->hz_sharpness, u->n_hits, u->chosen_hit + 1);
+              u->sharpness[0], u->sharpness[1], u->sharpness[2], u->hz_sharpness, u->n_hits, u->chosen_hit + 1,
+              u->amp_min, u->amp_max);
+    static const char *key[3] = {"pregenerated", "shaft", "bearing"};
+    for (int k = 0; k < 3; k++) {
+        sb_printf(&md, " sharpness_h_%s=", key[k]);
+        for (size_t h = 0; h < u->n_h[k]; h++) sb_printf(&md, "%s%.4f", h ? "," : "", u->sharp_h[k][h]);
+        sb_printf(&md, " above_floor_%s=", key[k]);
+        for (size_t h = 0; h < u->n_h[k]; h++) sb_printf(&md, "%s%d", h ? "," : "", u->above_h[k][h]);
+    }
+    sb_printf(&md, "`\n\n");
     sb_printf(&md, "## Parameters\n\n");
     sb_printf(&md, "- sampling rate %g Hz, duration %g s\n", pa->fs_hz, pa->duration_s);
     sb_printf(&md, "- shaft speed %g Hz (%g rpm), sinusoidal FM +/- %g Hz at %g Hz, phase %g rad\n",
@@ -954,7 +1075,18 @@ static void write_report(paper *P, const params *pa)
                      "figure{margin:2em 0}</style></head><body>\n");
     sb_printf(&html, "<h1>rebsim paper: the case study of Jablonski 2022, reproduced</h1>\n<p><b>Base pulse: ");
     sb_html(&html, P->provenance);
-    sb_printf(&html, "</b></p>\n<h2>Key numbers</h2>\n<table><tr><th>quantity</th><th>this run</th><th>paper</th></tr>\n");
+    sb_printf(&html, "</b></p>\n");
+    if (P->n_warn) {
+        sb_printf(&html, "<div style=\"border:3px solid #c00;padding:0 1em;color:#900\"><h2>WARNING: a poor base "
+                         "pulse</h2><ul>\n");
+        for (size_t k = 0; k < P->n_warn; k++) {
+            sb_printf(&html, "<li><b>");
+            sb_html(&html, P->warn[k]);
+            sb_printf(&html, "</b></li>\n");
+        }
+        sb_printf(&html, "</ul><p>Every number below is computed with this pulse.</p></div>\n");
+    }
+    sb_printf(&html, "<h2>Key numbers</h2>\n<table><tr><th>quantity</th><th>this run</th><th>paper</th></tr>\n");
     sb_printf(&html, "<tr><td>impacts</td><td>%zu</td><td>82</td></tr>\n", u->n_impacts);
     sb_printf(&html, "<tr><td>mean impact period</td><td>%.5f s</td><td>0.0123 s</td></tr>\n", u->mean_period_s);
     sb_printf(&html, "<tr><td>single-pulse mask resolution</td><td>%.1f Hz</td><td>82 Hz</td></tr>\n",
@@ -964,13 +1096,26 @@ static void write_report(paper *P, const params *pa)
     sb_printf(&html, "<tr><td>shaft markers</td><td>%zu</td><td>16</td></tr>\n", u->n_shaft_markers);
     sb_printf(&html, "<tr><td>bearing-rate markers</td><td>%zu</td><td>80</td></tr>\n", u->n_bearing_markers);
     sb_printf(&html, "<tr><td>pre-generated markers</td><td>%zu</td><td>-</td></tr>\n", u->n_pregen_markers);
+    sb_printf(&html, "<tr><td>FRF amplitude law over the impacts (Fig. 12)</td><td>%.3f .. %.3f</td><td>varies</td></tr>\n",
+              u->amp_min, u->amp_max);
     if (u->have_order) {
-        static const char *nm[3] = {"pre-generated", "shaft", "bearing-rate"};
-        for (size_t k = 0; k < 3; k++)
-            sb_printf(&html, "<tr><td>envelope order spectrum, %s markers: peak order / sharpness</td><td>%.3f / %.3f</td>"
-                             "<td>4.88 / sharp line</td></tr>\n", nm[k], u->peak_order[k], u->sharpness[k]);
+        for (size_t k = 0; k < 3; k++) {
+            char t[160];
+            order_peak_text(u, (int)k, t, sizeof t);
+            sb_printf(&html, "<tr><td>envelope order spectrum, %s markers: peak order / sharpness at 1x</td><td>%s</td>"
+                             "<td>4.88 / sharp line</td></tr>\n", nm[k], t);
+        }
     }
-    sb_printf(&html, "</table>\n<p>Parameters and details: see <a href=\"report.md\">report.md</a>; the analysis "
+    sb_printf(&html, "</table>\n");
+    if (u->have_order) {
+        sb_printf(&html, "<h2>Sharpness per harmonic of BPFO (Fig. 21)</h2>\n<table><tr><th>markers</th><th>1x / 2x / 3x / "
+                         "4x / 5x</th><th>mean 3x-5x</th><th>paper</th></tr>\n");
+        harmonics_rows(&html, u, nm, "<tr><td>%s</td><td>%s</td><td>%.3f</td><td>%s</td></tr>\n");
+        sb_printf(&html, "</table>\n<p>The reconstructed markers' lines smear more with each harmonic; the "
+                         "pre-generated markers keep every harmonic at the sharpness the FRF amplitude law leaves "
+                         "(about 0.95). * = not above its band's noise floor.</p>\n");
+    }
+    sb_printf(&html, "<p>Parameters and details: see <a href=\"report.md\">report.md</a>; the analysis "
                      "summary: <a href=\"summary.json\">summary.json</a>.</p>\n");
     sb_printf(&html, "<h2>Figures</h2>\n%s", P->figs_html.s ? P->figs_html.s : "");
     if (P->missing.len) {
@@ -998,11 +1143,13 @@ static void run(paper *P, const params *pa)
     const double fs = pa->fs_hz;
     data D;
     memset(&D, 0, sizeof D);
-    if (compute_pulse(P, pa, &D) || compute_pulse_numbers(P, &D, fs) || compute_generate(P, pa, &D) ||
+    if (compute_pulse(P, pa, &D)) goto out;
+    for (size_t k = 0; k < P->n_warn; k++) fprintf(stderr, "rebsim %s: warning: base pulse: %s\n", CMD, P->warn[k]);
+    if (write_base_pulse(P, &D, fs) || compute_pulse_numbers(P, &D, fs) || compute_generate(P, pa, &D) ||
         compute_analysis(P, pa, &D))
         goto out;
 
-    fig_hits(P, &D, fs);
+    fig_hits(P, &D);
     fig_decay(P, &D, fs);
     fig_trimmed(P, &D, fs);
     fig_pulse(P, &D, fs);
@@ -1033,27 +1180,42 @@ out:
 
 /* ---- command line --------------------------------------------------------------------------------- */
 
-enum { O_HELP = 1, O_OUTPUT, O_PULSE, O_RECORDING, O_SEED, O_FS_IN };
+enum { O_HELP = 1, O_OUTPUT, O_PULSE, O_RECORDING, O_SEED, O_FS_IN, O_CHANNEL, O_VARIABLE };
 
 static const cli_opt opts[] = {
     {"help", 0, O_HELP},       {"output", 1, O_OUTPUT}, {"pulse", 1, O_PULSE},
     {"recording", 1, O_RECORDING}, {"seed", 1, O_SEED}, {"fs-in", 1, O_FS_IN},
-    {NULL, 0, 0},
+    {"channel", 1, O_CHANNEL}, {"variable", 1, O_VARIABLE}, {NULL, 0, 0},
+};
+
+/* The library's fields and this command's options (cli_set_names). */
+static const cli_field paper_fields[] = {
+    {"reb_read_options.fs_hz", "--fs-in", 0},
+    {"reb_read_options.variable", "--variable", 0},
+    {"reb_read_options.channel", "--channel", 0},
 };
 
 static void help(void)
 {
-    printf("usage: rebsim paper -o DIR [--pulse FILE | --recording FILE] [--fs-in HZ] [--seed N]\n\n"
+    printf("usage: rebsim paper -o DIR [--pulse FILE | --recording FILE] [--fs-in HZ] [--channel N]\n"
+           "                    [--variable NAME] [--seed N]\n\n"
            "Reproduce the case study of Jablonski 2022 (Energies 15, 4819) end to end: 25 kHz, 1 s,\n"
            "1000 rpm with +/- 5.5 Hz sinusoidal FM at 1 Hz, outer-race fault (BPFO 4.88), 2 %% jitter.\n"
            "Writes the paper's figures (figNN_*.png and .svg), report.md and report.html with the key\n"
-           "numbers beside the paper's. All files appear together or not at all.\n\n"
+           "numbers beside the paper's, summary.json (the analysis pipeline's summary) and base_pulse.mat\n"
+           "(the base pulse as used, 25 kHz doubles). All files appear together or not at all.\n\n"
            "options:\n"
            "  -o, --output DIR    output folder (created if missing; its parent must exist; required)\n"
-           "  --pulse FILE        base pulse file (audio, .f32/.f64, .csv, .mat), resampled to 25 kHz;\n"
+           "  --pulse FILE        base pulse file (audio, .f32/.f64, .csv, .mat, .npy), resampled to 25 kHz;\n"
            "                      default: the built-in SYNTHETIC stand-in pulse (not a measurement)\n"
-           "  --recording FILE    hammer-hit recording: the best non-saturated hit becomes the pulse\n"
+           "  --recording FILE    hammer-hit recording: the best non-saturated hit, cut as 'rebsim pulse\n"
+           "                      select' cuts it (at the recording's rate, then resampled to 25 kHz),\n"
+           "                      becomes the pulse; a weak or undecayed hit is a warning (stderr, report)\n"
            "  --fs-in HZ          sampling rate of a raw .f32/.f64 pulse or recording (default: from file)\n"
+           "  --channel N         channel of the pulse or recording, 0-based (audio channel, text value\n"
+           "                      column, .npy row after a time row, .mat matrix column); required when\n"
+           "                      the file holds several (an impact test's .npy: force, response)\n"
+           "  --variable NAME     .mat variable or text column by name (default: the only one)\n"
            "  --seed N            seed of the impact jitter (default 1)\n"
            "  -h, --help          this text\n");
 }
@@ -1083,6 +1245,11 @@ int cmd_paper(int argc, char **argv)
         case O_SEED:
             if (cli_parse_u64(CMD, "seed", p.value, &pa.seed)) return REB_EXIT_USAGE;
             break;
+        case O_CHANNEL:
+            if (cli_parse_size(CMD, "channel", p.value, &pa.channel)) return REB_EXIT_USAGE;
+            pa.channel_given = 1;
+            break;
+        case O_VARIABLE: pa.variable = p.value; break;
         case O_FS_IN:
             if (cli_parse_double(CMD, "fs-in", p.value, &pa.fs_in_hz)) return REB_EXIT_USAGE;
             if (!(pa.fs_in_hz > 0.0)) {
@@ -1105,6 +1272,14 @@ int cmd_paper(int argc, char **argv)
         cli_error(CMD, "--pulse and --recording exclude each other");
         return REB_EXIT_USAGE;
     }
+    if ((pa.channel_given || pa.variable || pa.fs_in_hz > 0.0) && !pa.pulse_path && !pa.recording_path) {
+        cli_error(CMD, "--%s applies to --pulse or --recording (the built-in pulse has no file)",
+                  pa.channel_given ? "channel" : pa.variable ? "variable" : "fs-in");
+        return REB_EXIT_USAGE;
+    }
+    const cli_names names = {paper_fields, sizeof paper_fields / sizeof paper_fields[0], 0,
+                             {pa.pulse_path, pa.recording_path, out_dir, NULL}};
+    cli_set_names(&names);
 
     paper P;
     memset(&P, 0, sizeof P);

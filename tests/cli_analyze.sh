@@ -32,11 +32,19 @@ pycheck "$S" 's["fault_order"] == 4.88' || bad "order not taken from meta.json"
 pycheck "$S" 's["marker_sets"]["pregenerated"]["markers"] == 82' || bad "pre-generated marker count"
 pycheck "$S" 's["marker_sets"]["shaft"]["markers"] == 16' || bad "shaft marker count"
 pycheck "$S" 'abs(s["marker_sets"]["bearing"]["markers"] - 80) <= 2' || bad "bearing marker count"
-# the paper's conclusion: pre-generated markers give the sharpest fault order line
+# the paper's conclusion: pre-generated markers keep the fault order's harmonics sharp, the
+# reconstructed ones smear them more with each harmonic (mean over 3x-5x at least 0.15 lower;
+# with the FRF amplitude law of the built-in pulse the 1x lines of all three sets lie near the
+# 0.95 its sidebands allow, so 1x alone does not rank them: tests/test_order.c)
 pycheck "$S" 'abs(s["marker_sets"]["pregenerated"]["fault_orders"][0]["peak_order"] - 4.88) <= s["marker_sets"]["pregenerated"]["order_bin"]' \
     || bad "pre-generated peak not at 4.88"
-pycheck "$S" 'all(s["marker_sets"]["pregenerated"]["fault_orders"][0]["sharpness"] > s["marker_sets"][k]["fault_orders"][0]["sharpness"] for k in ("shaft", "bearing")) and s["marker_sets"]["pregenerated"]["fault_orders"][0]["sharpness"] > s["envelope"]["fault_lines"][0]["sharpness"]' \
-    || bad "pre-generated markers not the sharpest"
+pycheck "$S" 'all(len(s["marker_sets"][k]["fault_orders"]) == 5 and all(L["above_floor"] for L in s["marker_sets"][k]["fault_orders"]) for k in ("pregenerated", "shaft", "bearing"))' \
+    || bad "not five harmonics above the noise floor per marker set"
+pycheck "$S" 'all(sum(L["sharpness"] for L in s["marker_sets"][k]["fault_orders"][2:5]) / 3 < sum(L["sharpness"] for L in s["marker_sets"]["pregenerated"]["fault_orders"][2:5]) / 3 - 0.15 for k in ("shaft", "bearing")) and s["marker_sets"]["pregenerated"]["fault_orders"][0]["sharpness"] > s["envelope"]["fault_lines"][0]["sharpness"] + 0.2' \
+    || bad "reconstructed markers not smeared at 3x-5x"
+# the smeared Hz envelope line does not stand above its noise floor: flagged (without a note)
+pycheck "$S" 's["envelope"]["fault_lines"][0]["above_floor"] is False and not any("no fault line" in n for n in s["notes"])' \
+    || bad "Hz envelope line not flagged below the noise floor"
 # pre-generated markers are the rounded impact starts: within half a sample of the impact times
 pycheck "$S" 's["marker_sets"]["pregenerated"]["timing_max_error_s"] <= 0.5 / 25000 + 1e-12' || bad "pre-generated timing"
 pycheck "$S" 's["mask"]["correlation_db"] > 0.9' || bad "mask correlation"
@@ -82,8 +90,20 @@ if [ -f "$mat" ]; then
     pycheck "$tmp/cw105/summary.json" 's["rpm"] == 1797 and s["rpm_source"] == "X105RPM"' || bad "CWRU 105 rpm from file"
     pycheck "$tmp/cw105/summary.json" 'abs(s["envelope"]["fault_lines"][0]["peak_hz"] / (5.4152 * 1797 / 60) - 1) < 0.01' \
         || bad "CWRU 105: BPFI line"
+    # issue 10 item 8: the choice the library asks for names the option
+    if "$cli" analyze "${REB_DATA_DIR}/cwru/105.mat" --fs 12000 -o "$tmp/cwnv" >/dev/null 2>"$tmp/e"; then bad "CWRU without --variable accepted"; fi
+    grep -q "several arrays (X105_DE_time, X105_FE_time.*): choose one by name with --variable$" "$tmp/e" \
+        || bad "CWRU without --variable: message ($(cat "$tmp/e"))"
 else
     echo "skipped CWRU part: $mat not found"
+fi
+# issue 10 item 1: a multi-row .npy (time, force, response) is refused without --channel
+npy="${REB_DATA_DIR}/impact-pyfrf/measurements_2.npy"
+if [ -f "$npy" ]; then
+    if "$cli" analyze "$npy" -o "$tmp/npy" >/dev/null 2>"$tmp/e"; then bad "multi-row .npy without --channel accepted"; fi
+    [ "$(wc -l <"$tmp/e")" -eq 1 ] && grep -q "holds 2 channels: choose one with --channel N" "$tmp/e" \
+        || bad "multi-row .npy: message ($(cat "$tmp/e"))"
+    "$cli" analyze "$npy" --channel 1 -o "$tmp/npy" --quiet 2>/dev/null || bad "multi-row .npy with --channel 1"
 fi
 
 # 4. envelope and spectrum options, with numbers (derivations in tests/test_envelope.c and

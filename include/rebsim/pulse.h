@@ -23,10 +23,15 @@ extern "C" {
  * Built-in synthetic base pulse
  *
  * NOT A MEASUREMENT. A stand-in for the paper's measured hammer pulse, computed by code: the
- * response of six damped modes (1.85 kHz dominant, 6.3 kHz second, weaker 0.7, 3.4, 4.7, 9.8 kHz;
- * decay constants 8-68 ms) to a 0.1 ms half-sine hammer contact, in continuous time (evaluated in
- * closed form at t = i / fs_hz, so every rate samples the same curve; modes at or above 0.45 fs_hz
- * are left out instead of aliasing). Scaled to a 50 g peak, plus Gaussian noise of 1 mg RMS
+ * response of six damped housing modes (1.85 kHz dominant, 6.3 kHz second, weaker 0.7, 3.4, 4.7,
+ * 9.8 kHz; decay constants 8-68 ms) and of one lightly damped low mode of the machine on its mount
+ * (20 Hz, decay constant 80 ms: damping ratio 0.10; about 0.8 g free-ringing amplitude) to a
+ * 0.1 ms half-sine hammer contact, in continuous time (evaluated in closed form at t = i / fs_hz,
+ * so every rate samples the same curve; housing modes at or above 0.45 fs_hz are left out instead
+ * of aliasing). The mount mode shapes the pulse's spectrum at shaft speeds: the FRF of the
+ * amplitude law (Sec. 2.4) varies over the paper's 11-22 Hz (0.587 at 11.17 Hz, 1 at the mean
+ * 16.67 Hz, 1.49 at 20 Hz, 0.849 at 22.17 Hz), as a measured housing's does; without it that
+ * spectrum would be the flat tail of the kHz modes (docs/pulse.md). Scaled to a 50 g peak, plus Gaussian noise of 1 mg RMS
  * (gsl_rng_mt19937, fixed seed: the pulse is identical run after run), then quantised as a 24-bit
  * ADC with a +/-55 g range would (2^24 codes, step 110/2^24 g, round to nearest, clipped to the
  * range). At 25 kHz: 12500 samples, peak 50 g, ~12000 distinct values, decay time ~0.45 s.
@@ -34,8 +39,8 @@ extern "C" {
 
 #define REB_PULSE_BUILTIN_LENGTH_S 0.5     /* fixed length in s */
 #define REB_PULSE_BUILTIN_FULL_SCALE_G 55.0 /* ADC range +/- this, in g */
-/* Rates the built-in pulse exists at: below 1600 Hz even its lowest mode (700 Hz) would lie above
- * 0.45 fs and be left out, leaving nothing. */
+/* Rates the built-in pulse exists at: below 1600 Hz even its lowest housing mode (700 Hz) would lie
+ * above 0.45 fs and be left out, leaving only the mount mode. */
 #define REB_PULSE_BUILTIN_MIN_FS_HZ 1600.0
 #define REB_PULSE_BUILTIN_MAX_FS_HZ 1e6
 
@@ -221,7 +226,21 @@ typedef struct {
     double exp_end;        /* exponential window from the onset (the H1 response: from its first
                               sample) down to exp_end at the last sample, 0 < exp_end <= 1;
                               default 1 = no window (reb_pulse_exp_window) */
+    double min_fraction;   /* REB_PULSE_WARN_LOW_RANGE below this fraction of the range, 0..1;
+                              default 0.5 (the paper's hit covers over 90 %) */
 } reb_pulse_select_config;
+
+/* Flags of reb_pulse_selection.warnings: a pulse was cut, but it is a poor base pulse. A program
+ * says so loudly (rebsim pulse select and rebsim paper: stderr and the report). */
+enum {
+    /* the chosen hit covers less than min_fraction of the range: a weak hit, or no hit at all (the
+     * wrong channel: a hammer's force row, whose impulse lies before the first onset the detector
+     * can see, leaves only the sensor's tail) */
+    REB_PULSE_WARN_LOW_RANGE = 1u << 0,
+    /* the chosen hit has not decayed (reb_hit.decayed 0) by the next hit or the end of the
+     * recording: the pulse, cut there, is shorter than the structure's response */
+    REB_PULSE_WARN_NOT_DECAYED = 1u << 1
+};
 
 /* The defaults above, with reb_hit_config_default(fs_hz). */
 reb_pulse_select_config reb_pulse_select_config_default(double fs_hz);
@@ -239,6 +258,7 @@ typedef struct {
     double start_s;            /* time in the recording of the cut's first sample: onset - pre-trigger
                                   (clamped at 0) */
     size_t h1_hits;            /* hits averaged into the H1 response; 0 without force */
+    unsigned warnings;         /* REB_PULSE_WARN_* flags (0: none) */
 } reb_pulse_selection;
 
 /* Select the base pulse from x[n] (cfg->hits.fs_hz). force: NULL, or the force channel of the
@@ -246,8 +266,9 @@ typedef struct {
  * averaged over every unsaturated hit whose segment holds the pulse's length, force and response
  * each minus its median (the response's DC only without keep_dc).
  * out is filled (free with reb_pulse_selection_free; on failure all zero).
+ * out->warnings flags what makes the pulse a poor one (REB_PULSE_WARN_*).
  * Returns REB_OK, REB_EINVAL (a config field out of range, naming it: pre_trigger_s, length_s,
- * exp_end, adc_bits, both full_scale and adc_bits), the codes of reb_hits_find (REB_ENODATA: no hit),
+ * exp_end, adc_bits, min_fraction, both full_scale and adc_bits), the codes of reb_hits_find (REB_ENODATA: no hit),
  * reb_hits_choose (REB_ENODATA: every hit saturated), reb_pulse_cut (REB_ERANGE: the recording or
  * the next hit ends before the requested length), reb_pulse_h1, REB_ENODATA (force: no unsaturated
  * hit holds the pulse's length before the next one), REB_ENOMEM. */

@@ -111,7 +111,9 @@ class PipelineInput(Structure):  # reb_pipeline_input
 class _Line(Structure):  # reb_pipeline_line
     _fields_ = [("harmonic", c_uint), ("nominal", c_double), ("found", c_int), ("peak", c_double),
                 ("interpolated", c_double), ("amplitude", c_double), ("prominence", c_double),
-                ("sharpness", c_double), ("sharpness_peak", c_double), ("peak_to_mean", c_double)]
+                ("sharpness", c_double), ("sharpness_peak", c_double), ("peak_to_mean", c_double),
+                ("peak_amplitude", c_double), ("noise_floor", c_double), ("floor_threshold", c_double),
+                ("above_floor", c_int)]
 
 
 class _Set(Structure):  # reb_pipeline_set
@@ -151,6 +153,7 @@ class PipelineReport(Structure):  # reb_pipeline_report
                 ("tacholess_error", _TacholessError), ("tacholess_span_error", _TacholessError),
                 ("has_mask", c_int), ("mask_period_s", c_double),
                 ("mask_resolution_hz", c_double), ("mask_period_source", c_char_p), ("mask_samples", c_size_t),
+                ("mask_peak_hz", c_double), ("mask_peak_lo_hz", c_double), ("mask_peak_hi_hz", c_double),
                 ("mask", _MaskReport), ("n_sets", c_size_t), ("sets", POINTER(_Set)), ("n_transforms", c_size_t),
                 ("transforms", POINTER(_Transform)), ("n_notes", c_size_t), ("notes", POINTER(c_char_p))]
 
@@ -258,7 +261,7 @@ def _view(ptr, n, owner):
 
 
 def _line(ln):
-    return {k: getattr(ln, k) for k, _ in _Line._fields_} | {"found": bool(ln.found)}
+    return {k: getattr(ln, k) for k, _ in _Line._fields_} | {"found": bool(ln.found), "above_floor": bool(ln.above_floor)}
 
 
 def _report_dict(r):
@@ -266,7 +269,8 @@ def _report_dict(r):
     e = r.envelope
     d = {k: getattr(r, k) for k in ("fs_hz", "samples", "samples_used", "duration_s", "fault_order", "mean_shaft_hz",
                                     "rpm", "fault_hz", "bin_hz", "welch_segment", "welch_segments", "welch_bin_hz",
-                                    "mask_period_s", "mask_resolution_hz", "mask_samples")}
+                                    "mask_period_s", "mask_resolution_hz", "mask_samples", "mask_peak_hz",
+                                    "mask_peak_lo_hz", "mask_peak_hi_hz")}
     d["mean_shaft_source"] = _s(r.mean_shaft_source)
     d["mask_period_source"] = _s(r.mask_period_source)
     d["has_welch"], d["has_mask"] = bool(r.has_welch), bool(r.has_mask)

@@ -100,6 +100,8 @@ def test_reference_case_numbers():
     # sharp only with the pre-generated markers: smeared with the reconstructed ones (3rd harmonic)
     s3 = {k: s["fault_orders"][2]["sharpness"] for k, s in sets.items()}
     assert s3["pregenerated"] > s3["bearing"] > s3["shaft"]
+    # 1x-5x of every set, each above its band's noise floor (reb_pipeline_line.above_floor)
+    assert all(len(s["fault_orders"]) == 5 and all(L["above_floor"] for L in s["fault_orders"]) for s in sets.values())
     # the summary's numbers are the report's at 12 significant digits
     assert float(f"{r['fault_hz']:.12g}") == a.summary["fault_hz"]
 

@@ -114,7 +114,7 @@ int reb_dataset_run(const reb_dataset_spec *spec, const reb_dataset_run_config *
     if (!rc) rc = reb__dir_identity(cfg->out_dir, "spec.json", spec->canonical, &lock_fd);
     if (!rc) rc = reb__chunk_dir_scan(cfg->out_dir, "data", ".h5", c0, c1, cfg->resume, &finished);
     if (!rc && finished && !cfg->resume)
-        rc = reb__error(REB_EINVAL, "'%s' already holds %zu chunk file(s) of this shard: use --resume",
+        rc = reb__error(REB_EINVAL, "'%s' already holds %zu chunk file(s) of this shard: run again with resume",
                         cfg->out_dir, finished);
     size_t n_todo = 0, before = 0;
     if (!rc) rc = reb__chunk_dir_todo(cfg->out_dir, "data", ".h5", c0, c1, n, M, todo, &n_todo, &before);

@@ -185,7 +185,7 @@ static void *worker(void *argp)
 static int cancelled(size_t done, size_t total)
 {
     return reb__error(REB_ECANCELED, "cancelled after %zu of %zu example(s) of this run (finished chunk files are "
-                                     "kept: continue with --resume)", done, total);
+                                     "kept: continue with resume)", done, total);
 }
 
 int reb__runner_run(const reb__runner *r)
