@@ -164,6 +164,14 @@ typedef struct {
      * the stage's name ("envelope", "order tracking: shaft markers", ...). NULL = none. */
     void (*progress)(void *ctx, double fraction, const char *stage);
     void *progress_ctx;
+
+    /* Cancellation (error.h): cancel(cancel_user) is polled between stages and before each table
+     * is emitted (marker sets, record spectrum, envelope, each order set: at most a stage of work,
+     * well under a second per minute of a 25 kHz record, between two polls); nonzero stops the run
+     * with REB_ECANCELED (message "analysis cancelled ..."), the report empty as after any failure.
+     * The object stays usable: the next run is unaffected. NULL (default) = never. */
+    reb_cancel_fn cancel;
+    void *cancel_user;
 } reb_pipeline_config;
 
 /* Defaults for a signal at fs_hz (the values above), struct_size set. */
@@ -326,7 +334,8 @@ int reb_pipeline_create(reb_pipeline **out, const reb_pipeline_config *cfg);
  * Returns REB_OK; REB_EINVAL (an input field out of range, NaN samples, too few markers,
  * inconsistent sources, a fault order with no speed information to turn it into a frequency);
  * REB_ENODATA (no marker in a marker array or tacho); REB_ERANGE (markers outside the record);
- * REB_ENOMEM; REB_EINTERNAL; or the code returned by emit. After a failure the report is empty. */
+ * REB_ENOMEM; REB_EINTERNAL; REB_ECANCELED (cfg.cancel asked to stop); or the code returned by emit.
+ * After a failure the report is empty. */
 int reb_pipeline_run(reb_pipeline *p, const reb_pipeline_input *in);
 
 /* The numbers of the last successful run (owned by p). Never NULL. */

@@ -292,9 +292,17 @@ static int reb__keep(reb_pipeline *p, const reb_results_table *t)
     return REB_OK;
 }
 
+/* cfg.cancel, polled between stages and before each table: REB_ECANCELED with the message set */
+static int reb__cancelled(const reb_pipeline *p, const char *before)
+{
+    if (!p->cfg.cancel || !p->cfg.cancel(p->cfg.cancel_user)) return REB_OK;
+    return reb__error(REB_ECANCELED, "analysis cancelled before %s (the cancel callback asked to stop)", before);
+}
+
 static int reb__table(reb_pipeline *p, const reb_results_table *t)
 {
     int rc;
+    if ((rc = reb__cancelled(p, t->name))) return rc;
     if (p->cfg.retain && (rc = reb__keep(p, t))) return rc;
     if (p->cfg.emit && (rc = p->cfg.emit(p->cfg.emit_ctx, t)) != REB_OK) {
         if (!reb_last_error()[0]) reb__error(rc, "table %s: the emit callback failed", t->name);
@@ -1053,7 +1061,7 @@ static int reb__run(reb_pipeline *p, const reb_pipeline_input *in)
     R->envelope.squared = E->kind == REB_ENVELOPE_SQUARED;
     size_t L = R->samples_used;
 
-    if ((rc = reb__step_markers(p, in))) return rc;
+    if ((rc = reb__cancelled(p, "the marker sets")) || (rc = reb__step_markers(p, in))) return rc;
     reb__release(in);
     R->fault_hz = R->fault_order * R->mean_shaft_hz;
     if (isnan(R->fault_order)) reb__note(p, "fault lines skipped: no fault order (give one, or a bearing and a fault kind)");
@@ -1084,13 +1092,14 @@ static int reb__run(reb_pipeline *p, const reb_pipeline_input *in)
     ec.fs_hz = fs;
     ec.window = p->cfg.spectrum.window;
     reb__envchain *ch = NULL;
+    if ((rc = reb__cancelled(p, "the record spectrum"))) return rc;
     if ((rc = reb__envchain_create(&ch, &ec, p->threads))) return rc;
     reb__transform(p, "record", R->samples_used, reb__envchain_rfft(ch));
     rc = reb__step_time(p, in, ch, &sig);
     reb__envchain_destroy(ch);
     if (rc) return rc;
     for (size_t k = 0; k < R->n_sets && isfinite(R->mean_shaft_hz); k++)
-        if ((rc = reb__step_set(p, &p->sets[k], &sig, in->n))) return rc;
+        if ((rc = reb__cancelled(p, "order tracking")) || (rc = reb__step_set(p, &p->sets[k], &sig, in->n))) return rc;
     return REB_OK;
 }
 
