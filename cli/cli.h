@@ -38,15 +38,22 @@ int cli_lib_error(const char *cmd, const char *what, int code);
  * --channel). */
 int cli_check_mono(const char *cmd, const char *path, const reb_read_options *o);
 
-/* SIGINT and SIGTERM for commands that poll for them (generate, dataset): the handler only records
- * the signal, so that the command stops at the next block or chunk and unwinds normally (its output
- * set removes every temporary); a second signal ends the program at once. cli_interrupted() is the
- * signal received (0 = none), also as a reb_cancel_fn (cli_cancel). cli_interrupt_finish() (at the
- * end of main) ends the program by the signal received, after the cleanup, so that the parent sees
- * how it ended (exit status 128 + signal in a shell). */
+/* SIGINT and SIGTERM for the commands that poll for them (every command that writes files:
+ * generate, analyze, speed, map, pulse, paper, dataset): the handler only records the signal, so
+ * that the command stops at the next block, stage, figure or file and unwinds normally (its output
+ * set removes every temporary, nothing is committed); a second signal ends the program at once.
+ * cli_interrupted() is the signal received (0 = none), also as a reb_cancel_fn (cli_cancel) for the
+ * library's long calls. cli_interrupt_check(cmd): 0 when no signal came, else 1 after printing, once
+ * per run, "rebsim <cmd>: error: interrupted by SIGINT: nothing written (the temporaries are
+ * removed)". cli_lib_error() with REB_ECANCELED prints that line. cli_commit(cmd, set): the last
+ * check, then reb_outset_commit; 0, or -1 (printed). cli_interrupt_finish() (at the end of main)
+ * ends the program by the signal received, after the cleanup, so that the parent sees how it ended
+ * (exit status 128 + signal in a shell). */
 void cli_interrupt_install(void);
 int cli_interrupted(void);
 int cli_cancel(void *unused);
+int cli_interrupt_check(const char *cmd);
+int cli_commit(const char *cmd, reb_outset *set);
 const char *cli_signal_name(int sig);
 void cli_interrupt_finish(void);
 

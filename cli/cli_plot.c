@@ -159,6 +159,8 @@ static int put_format(cli_plot *cp, const reb_figure *f, const char *file, reb_p
 int cli_plot_save(cli_plot *cp, reb_figure *f, const char *name)
 {
     int ok = 0;
+    /* SIGINT/SIGTERM: draw no more figures; the command stops at its commit (cli_commit) */
+    if (!*cp->rc && cli_interrupt_check(cp->cmd)) *cp->rc = REB_EXIT_FAIL;
     if (!*cp->rc && f && cp->have_scratch) {
         char png[256], svg[256];
         snprintf(png, sizeof png, "%s.png", name);

@@ -58,7 +58,8 @@ void cli_plot_oom(cli_plot *cp);
 /* A figure of n_panels stacked panels, 1200 x height_px pixels, with the footer as caption. */
 reb_figure *cli_plot_figure(cli_plot *cp, size_t n_panels, size_t height_px, const char *title);
 /* Write f as NAME.png and NAME.svg into the set and destroy f (also when f is NULL or *rc is set:
- * then nothing is written). Returns 0 when both files were added, else -1. */
+ * then nothing is written; after SIGINT/SIGTERM nothing is drawn, the "interrupted" line is
+ * printed and *rc set). Returns 0 when both files were added, else -1. */
 int cli_plot_save(cli_plot *cp, reb_figure *f, const char *name);
 
 /* Series defaults with a label, palette colour (or REB_COLOR_AUTO/BLACK) and style. */

@@ -72,6 +72,7 @@ int cli_results_summary_attrs(reb_results *res, const char *summary_json)
 
 int cli_pipeline_error(const char *cmd, const char *what, int code, const char *const (*fields)[2], size_t n_fields)
 {
+    if (code == REB_ECANCELED && cli_interrupt_check(cmd)) return REB_EXIT_FAIL;
     const char *msg = reb_last_error();
     if (!msg[0]) msg = reb_strerror(code);
     /* a field of the configuration opens the message ("envelope.hp_hz: ..."): name the option */

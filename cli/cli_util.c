@@ -26,6 +26,7 @@ void cli_error(const char *cmd, const char *fmt, ...)
 
 int cli_lib_error(const char *cmd, const char *what, int code)
 {
+    if (code == REB_ECANCELED && cli_interrupt_check(cmd)) return REB_EXIT_FAIL;
     const char *detail = reb_last_error();
     cli_error(cmd, "%s: %s", what, detail[0] ? detail : reb_strerror(code));
     return REB_EXIT_FAIL;
@@ -65,6 +66,25 @@ int cli_cancel(void *unused)
 {
     (void)unused;
     return cli_signal_seen != 0;
+}
+
+int cli_interrupt_check(const char *cmd)
+{
+    static int said = 0;
+    int sig = (int)cli_signal_seen;
+    if (!sig) return 0;
+    if (!said)
+        cli_error(cmd, "interrupted by %s: nothing written (the temporaries are removed)", cli_signal_name(sig));
+    said = 1;
+    return 1;
+}
+
+int cli_commit(const char *cmd, reb_outset *set)
+{
+    if (cli_interrupt_check(cmd)) return -1;
+    int rc = reb_outset_commit(set);
+    if (rc != REB_OK) return cli_lib_error(cmd, "output", rc), -1;
+    return 0;
 }
 
 const char *cli_signal_name(int sig)

@@ -745,6 +745,7 @@ static int run(args *a)
     in.release = release;
     in.release_ctx = &rel;
 
+    if (cli_interrupt_check(CMD)) goto done; /* SIGINT/SIGTERM while reading */
     if ((rc = reb_outset_create(&set, a->outdir)) != REB_OK) {
         cli_lib_error(CMD, "output folder", rc);
         goto done;
@@ -760,6 +761,7 @@ static int run(args *a)
     c->retain = a->plot;
     c->arrays = a->brief && !a->plot ? 0u : a->brief ? (unsigned)REB_PIPELINE_ENVELOPE : (unsigned)REB_PIPELINE_ARRAYS_DEFAULT;
     if (!a->quiet && (double)n / fs > 60.0) c->progress = progress;
+    c->cancel = cli_cancel; /* SIGINT/SIGTERM: stop at the next stage */
     if ((rc = reb_pipeline_create(&pl, c)) != REB_OK || (rc = reb_pipeline_run(pl, &in)) != REB_OK) {
         const char *msg = reb_last_error(), *tl = "input.tacholess: ";
         const char *opt = strncmp(msg, tl, strlen(tl)) == 0 ? cli_tacholess_option_of(msg + strlen(tl)) : NULL;
@@ -782,10 +784,7 @@ static int run(args *a)
         goto done;
     }
     if (a->plot && draw(a, set, pl, sig_path, in.true_speed_hz, n, fs) != 0) goto done;
-    if ((rc = reb_outset_commit(set)) != REB_OK) {
-        cli_lib_error(CMD, "output", rc);
-        goto done;
-    }
+    if (cli_commit(CMD, set) != 0) goto done;
     if (!a->quiet)
         printf("rebsim analyze: %zu samples at %g Hz analysed; results in %s/ (%s, summary.json)\n", n, fs, a->outdir,
                a->format == REB_RESULTS_CSV ? "CSV files" : a->format == REB_RESULTS_NPY ? "NPY files" :

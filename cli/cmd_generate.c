@@ -521,13 +521,6 @@ static int gen_plot_draw(gen_plot *g, reb_outset *set, const gen_params *p, cons
     return rc ? -1 : 0;
 }
 
-/* The one line for a run stopped by SIGINT/SIGTERM: nothing was committed. */
-static void interrupted_error(void)
-{
-    cli_error(CMD, "interrupted by %s: nothing written (the temporaries are removed)",
-              cli_signal_name(cli_interrupted()));
-}
-
 /* Stream the synthesiser into the output set (and into gp when figures are wanted). Returns 0 or
  * -1 (message printed). */
 static int stream(reb_synth *s, reb_outset *set, const gen_params *p, size_t *n_impacts,
@@ -602,7 +595,7 @@ static int stream(reb_synth *s, reb_outset *set, const gen_params *p, size_t *n_
                   "far above --fs %g Hz", p->block, p->cfg.impacts.order, p->cfg.fs_hz);
         return -1;
     }
-    if (rc == REB_ECANCELED) return interrupted_error(), -1;
+    if (rc == REB_ECANCELED && cli_interrupt_check(CMD)) return -1;
     if (rc != REB_OK) return cli_lib_error(CMD, "generation", rc), -1;
     return 0;
 }
@@ -805,15 +798,11 @@ static int run(gen_params *p, const char *outdir, int quiet, int plot)
     text[len + 1] = '\0';
     rc = reb_outset_add_text(set, "meta.json", text);
     if (rc == REB_OK && plot && gen_plot_draw(&gp, set, p, s) != 0) goto done;
-    if (rc == REB_OK && cli_interrupted()) {
-        interrupted_error();
-        goto done;
-    }
-    if (rc == REB_OK) rc = reb_outset_commit(set);
     if (rc != REB_OK) {
         cli_lib_error(CMD, "output", rc);
         goto done;
     }
+    if (cli_commit(CMD, set) != 0) goto done;
     if (!quiet) {
         printf("rebsim generate: %zu samples at %g Hz, %zu impacts, mean period %.5f s%s\n",
                reb_synth_length(s), p->cfg.fs_hz, n_imp, mean_period,

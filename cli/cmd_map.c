@@ -601,8 +601,8 @@ static int run(args *a)
         a->orders[a->n_orders++] = 2.0;
         for (int h = 1; h <= 3 && s->order > 0.0; h++) a->orders[a->n_orders++] = h * s->order;
     }
-    for (int k = 0; k < N_MAPS; k++)
-        if (a->want[k] && make_map(a, &sp, k, &mo[k]) != 0) goto done;
+    for (int k = 0; k < N_MAPS; k++) /* SIGINT/SIGTERM: checked before each map and each file */
+        if (cli_interrupt_check(CMD) || (a->want[k] && make_map(a, &sp, k, &mo[k]) != 0)) goto done;
 
     if ((rc = reb_outset_create(&set, a->outdir)) != REB_OK) {
         cli_lib_error(CMD, "output folder", rc);
@@ -610,8 +610,10 @@ static int run(args *a)
     }
     if ((rc = reb_results_create(&res, set, s->format, "maps")) != REB_OK) goto fail_res;
     const char *unit = s->builtin_pulse ? "g" : "1";
-    for (int k = 0; k < N_MAPS; k++)
+    for (int k = 0; k < N_MAPS; k++) {
+        if (cli_interrupt_check(CMD)) goto done;
         if (a->want[k] && (rc = write_map(res, a, k, &mo[k], unit)) != REB_OK) goto fail_res;
+    }
     json_object_set_new(js, "signal_file", json_string(s->sig_path));
     json_object_set_new(js, "fs_hz", json_real(s->sig.fs_hz));
     json_object_set_new(js, "samples", json_integer((json_int_t)s->sig.n));
@@ -658,10 +660,7 @@ static int run(args *a)
         cli_plot_close(&cp);
         if (prc) goto done;
     }
-    if ((rc = reb_outset_commit(set)) != REB_OK) {
-        cli_lib_error(CMD, "output", rc);
-        goto done;
-    }
+    if (cli_commit(CMD, set) != 0) goto done;
     if (!a->quiet) {
         printf("rebsim map: %zu samples at %g Hz, speed from %s", s->sig.n, s->sig.fs_hz, sp.source);
         if (sp.tacholess) printf(" (mean %.1f rpm)", sp.tl.mean_rpm);

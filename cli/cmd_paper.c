@@ -459,6 +459,7 @@ static int compute_analysis(paper *P, const params *pa, data *D)
     reb_pipeline_config cfg = reb_pipeline_config_default(pa->fs_hz);
     cfg.fault.order = pa->order;
     cfg.retain = 1; /* the figures are drawn from the tables */
+    cfg.cancel = cli_cancel; /* SIGINT/SIGTERM: stop at the next stage */
     cfg.arrays = REB_PIPELINE_ENVELOPE | REB_PIPELINE_ORDER_SIGNAL | REB_PIPELINE_MARKER_WAVE;
     if (!(D->imp_t = malloc((h->n_imp ? h->n_imp : 1) * sizeof *D->imp_t))) return fail_oom(P);
     for (size_t i = 0; i < h->n_imp; i++) D->imp_t[i] = h->imp[i].t_s;
@@ -993,13 +994,21 @@ static void write_report(paper *P, const params *pa)
 
 /* ---- the run: every number first, then every figure, then the report ----------------------------- */
 
+/* SIGINT/SIGTERM received: the "interrupted" line printed, P->rc set */
+static int stopped(paper *P)
+{
+    if (!P->rc && cli_interrupt_check(CMD)) P->rc = REB_EXIT_FAIL;
+    return P->rc;
+}
+
 static void run(paper *P, const params *pa)
 {
     const double fs = pa->fs_hz;
     data D;
     memset(&D, 0, sizeof D);
-    if (compute_pulse(P, pa, &D) || compute_pulse_numbers(P, &D, fs) || compute_generate(P, pa, &D) ||
-        compute_analysis(P, pa, &D))
+    /* SIGINT/SIGTERM: checked between the stages (the analysis polls it too) and before each figure */
+    if (compute_pulse(P, pa, &D) || stopped(P) || compute_pulse_numbers(P, &D, fs) || compute_generate(P, pa, &D) ||
+        stopped(P) || compute_analysis(P, pa, &D))
         goto out;
 
     fig_hits(P, &D, fs);
@@ -1026,7 +1035,7 @@ static void run(paper *P, const params *pa)
                      0.25);
     fig_marker_speed(P, &D, fs);
     fig_order(P, &D);
-    if (!P->rc) write_report(P, pa);
+    if (!stopped(P)) write_report(P, pa);
 out:
     data_free(&D);
 }
@@ -1113,6 +1122,7 @@ int cmd_paper(int argc, char **argv)
     if (rc) return cli_lib_error(CMD, out_dir, rc);
     if (cli_plot_open(&P.plot, CMD, P.set, &P.rc) == 0) run(&P, &pa);
     cli_plot_close(&P.plot);
+    if (!P.rc && cli_interrupt_check(CMD)) P.rc = REB_EXIT_FAIL; /* nothing of the run committed */
     if (!P.rc) {
         rc = reb_outset_commit(P.set);
         if (rc) P.rc = cli_lib_error(CMD, "committing the output files", rc);

@@ -346,6 +346,7 @@ static int write_pulse_plot(const char *path, const select_args *a, const reb_si
         cli_plot_save(&cp, fig, name);
     }
     cli_plot_close(&cp);
+    if (ex == REB_EXIT_OK && cli_interrupt_check(CMD)) ex = REB_EXIT_FAIL; /* SIGINT/SIGTERM: nothing committed */
     if (ex == REB_EXIT_OK && (rc = reb_outset_commit(set)) != REB_OK) ex = cli_lib_error(CMD, "cannot write pulse", rc);
     reb_outset_destroy(set);
     return ex;
@@ -619,6 +620,7 @@ static int run_inspect(const char *path, const read_args *in, const double *leng
         cli_plot_save(&cp, fig, "plot_trimmed_spectra");
         fig = NULL;
         cli_plot_close(&cp);
+        if (!prc && cli_interrupt_check(CMD)) prc = REB_EXIT_FAIL; /* SIGINT/SIGTERM: nothing committed */
         int rc = prc ? REB_OK : reb_outset_commit(set);
         if (prc || rc != REB_OK) {
             if (!prc) cli_lib_error(CMD, "--plot", rc);

@@ -168,7 +168,8 @@ static int run(args *a)
         have_err = 1;
     }
 
-    /* the files */
+    /* the files (SIGINT/SIGTERM: checked after the estimate, before the figure and the commit) */
+    if (cli_interrupt_check(CMD)) goto done;
     if ((rc = reb_outset_create(&set, a->outdir)) != REB_OK) {
         cli_lib_error(CMD, "output folder", rc);
         goto done;
@@ -235,7 +236,7 @@ static int run(args *a)
     /* summary.json, and every number of it as an attribute of the result file */
     if (cli_runup_summary(CMD, set, res, js) != 0) goto done;
 
-    if (a->plot) {
+    if (a->plot && !cli_interrupt_check(CMD)) {
         /* the map the component was tracked in, computed before drawing: the envelope (or the
          * signal) in frames of the tracking window, up to four harmonics of the component */
         reb_map_config mc = reb_map_config_default(REB_MAP_FREQUENCY, fs, n);
@@ -323,10 +324,7 @@ static int run(args *a)
         if (prc) goto done;
     }
 
-    if ((rc = reb_outset_commit(set)) != REB_OK) {
-        cli_lib_error(CMD, "output", rc);
-        goto done;
-    }
+    if (cli_commit(CMD, set) != 0) goto done;
     if (!a->quiet) {
         printf("rebsim speed: %zu samples at %g Hz, order %.4g tracked in the %s: %.1f rpm mean (%.1f..%.1f)\n", n, fs,
                s->order, tc->source == REB_TACHOLESS_ENVELOPE ? "envelope" : "signal", rep.mean_rpm, rep.min_rpm,

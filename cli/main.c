@@ -10,17 +10,18 @@ typedef struct {
     const char *name;
     int (*run)(int argc, char **argv);
     const char *summary;
-    int polls_signals; /* stops cleanly on SIGINT/SIGTERM (cli_interrupted); the others die by them */
+    int polls_signals; /* stops cleanly on SIGINT/SIGTERM (cli_interrupted): every command that writes
+                          files; bearing only prints and dies by them */
 } command;
 
 static const command commands[] = {
     {"generate", cmd_generate, "make a hybrid bearing-fault signal with ground truth (Sec. 2)", 1},
     {"bearing", cmd_bearing, "print characteristic orders and frequencies of a bearing", 0},
-    {"analyze", cmd_analyze, "spectrum, envelope, markers, order tracking of a signal (Sec. 3)", 0},
-    {"speed", cmd_speed, "shaft speed from the vibration itself (tacholess), markers, error", 0},
-    {"map", cmd_map, "spectrogram, rpm-frequency and rpm-order maps, order tracks (run-ups)", 0},
-    {"pulse", cmd_pulse, "select, inspect and trim a base pulse from hammer hits (Sec. 2.2)", 0},
-    {"paper", cmd_paper, "reproduce the paper's case study: every figure and a report", 0},
+    {"analyze", cmd_analyze, "spectrum, envelope, markers, order tracking of a signal (Sec. 3)", 1},
+    {"speed", cmd_speed, "shaft speed from the vibration itself (tacholess), markers, error", 1},
+    {"map", cmd_map, "spectrogram, rpm-frequency and rpm-order maps, order tracks (run-ups)", 1},
+    {"pulse", cmd_pulse, "select, inspect and trim a base pulse from hammer hits (Sec. 2.2)", 1},
+    {"paper", cmd_paper, "reproduce the paper's case study: every figure and a report", 1},
     {"dataset", cmd_dataset, "labelled datasets at scale: threads, MPI, HDF5, resumable", 1},
     {NULL, NULL, NULL, 0},
 };
