@@ -79,6 +79,43 @@ for sn in INT:2 TERM:15; do
     || bad "SIG$sig: message: $(cat "$tmp/sig.err")"
 done
 
+# SIGINT / SIGTERM during the other writing commands (analyze, paper, speed, map): each polls the
+# signal between its stages, maps, figures and files (the analysis pipeline through its cancel
+# callback), so it ends by the signal within a few seconds, says so in one line, and leaves its
+# folder as it found it: no temporary, no figure scratch file, no output file
+"$REB" generate --duration 120 -o "$tmp/long" --quiet || bad "signals: generating the 120 s record failed"
+"$REB" generate --speed ramp --start-rpm 600 --end-rpm 3000 --duration 60 -o "$tmp/runup" --quiet \
+  || bad "signals: generating the run-up failed"
+ms() { echo $(($(date +%s%N) / 1000000)); }
+interrupted() { # NAME -- rebsim arguments (the output folder is added)
+  iname=$1; shift
+  for sn in INT:2 TERM:15; do
+    sig=${sn%:*}
+    d="$tmp/int_${iname}_$sig"
+    mkdir -p "$d"
+    env --default-signal=INT,TERM "$REB" "$@" -o "$d" > "$tmp/int.out" 2> "$tmp/int.err" &
+    pid=$!
+    sleep 1 # well inside the run: each takes 2 s or more
+    t0=$(ms)
+    kill -$sig $pid
+    wait $pid
+    rc=$?
+    took=$(($(ms) - t0))
+    want=$((128 + ${sn#*:}))
+    [ $rc -eq $want ] && ok || bad "$iname SIG$sig: exit $rc, expected $want (ended by the signal): $(cat "$tmp/int.err")"
+    [ $took -le 5000 ] && ok || bad "$iname SIG$sig: took $took ms to stop"
+    [ -z "$(ls -A "$d")" ] && ok || bad "$iname SIG$sig: left $(ls -A "$d" | tr '\n' ' ')"
+    # one error line (analyze of a long record also prints its progress lines on stderr)
+    [ "$(grep -c ': error: ' "$tmp/int.err")" -eq 1 ] && grep -q "^rebsim ${1}: error: interrupted by SIG$sig: nothing written" "$tmp/int.err" \
+      && ok || bad "$iname SIG$sig: message: $(cat "$tmp/int.err")"
+  done
+}
+interrupted analyze analyze "$tmp/long"
+interrupted analyze_plot analyze "$tmp/long" --plot
+interrupted paper paper
+interrupted speed speed "$tmp/runup" --rpm-range 300,3600 --plot
+interrupted map map "$tmp/runup" --plot
+
 # SIGKILL cannot be caught: its temporaries stay, and the next run into the folder removes them
 d="$tmp/kill9"
 mkdir -p "$d"
