@@ -250,6 +250,7 @@ const char *cli_tacholess_option_of(const char *msg)
         {"record of", "the signal's length"},           {"window", "--track-window"},
         {"hop", "--track-hop"},                         {"order", "--order"},
     };
+    if (strstr(msg, "cancelled")) return NULL; /* REB_ECANCELED: no option to blame */
     for (size_t i = 0; i < sizeof map / sizeof *map; i++)
         if (strstr(msg, map[i][0])) return map[i][1];
     return NULL;
@@ -274,6 +275,8 @@ int cli_tacholess_config(const char *cmd, const cli_tacholess *t, double fs_hz, 
     out->lp_hz = lp_hz;
     out->filter_order = filter_order;
     if (isnan(out->bandwidth_hz)) out->bandwidth_hz = d.bandwidth_hz;
+    out->cancel = cli_cancel; /* SIGINT/SIGTERM: the estimator stops within 64 frames */
+    out->cancel_user = NULL;
     return 0;
 }
 

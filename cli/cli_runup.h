@@ -87,7 +87,8 @@ void cli_tacholess_help(void);
 
 /* The library configuration of the options for a record of n samples at fs_hz, tracking `order`
  * (> 0, or 0: the caller's library fills it in, e.g. the pipeline's fault order), the envelope band
- * given. 0, or -1 (printed: --rpm-range missing). */
+ * given; its cancel callback is cli_cancel (SIGINT/SIGTERM). 0, or -1 (printed: --rpm-range
+ * missing). */
 int cli_tacholess_config(const char *cmd, const cli_tacholess *t, double fs_hz, size_t n, double order, double hp_hz,
                          double band_hi_hz, double lp_hz, int filter_order, reb_tacholess_config *out);
 /* The option behind a message of the tacholess module ("tacholess: harmonics 0 ..." ->

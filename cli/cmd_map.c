@@ -370,6 +370,7 @@ static int make_map(args *a, const speed_info *sp, int k, map_out *o)
     c.f_max_hz = env ? 0.0 : a->fmax;
     c.order_max = env ? 0.0 : a->order_max;
     c.samples_per_rev = a->spr;
+    c.cancel = cli_cancel; /* SIGINT/SIGTERM: stop before the next step */
     int rc = order && sp->t ? reb_map_create_markers(&o->m, &c, sp->t, sp->m, sp->marker_order)
                             : reb_map_create(&o->m, &c, sp->speed_hz);
     if (rc == REB_OK) rc = reb_map_execute(o->m, s->sig.x);
@@ -385,8 +386,8 @@ static int make_map(args *a, const speed_info *sp, int k, map_out *o)
         else if (strstr(msg, "top order")) opt = "--order-max";
         else if (strstr(msg, "frame") || strstr(msg, "window")) opt = order ? "--frame-rev" : env ? "--env-frame" : "--frame";
         else if (strstr(msg, "envelope")) opt = "--hp, --band-hi, --lp";
-        if (opt) cli_error(CMD, "%s map: %s (%s)", map_names[k], msg[0] ? msg : reb_strerror(rc), opt);
-        else cli_lib_error(CMD, map_names[k], rc);
+        if (opt && rc != REB_ECANCELED) cli_error(CMD, "%s map: %s (%s)", map_names[k], msg[0] ? msg : reb_strerror(rc), opt);
+        else cli_lib_error(CMD, map_names[k], rc); /* REB_ECANCELED: the "interrupted" line */
         return -1;
     }
     const size_t nf = reb_map_frames(o->m), nb = reb_map_bins(o->m);

@@ -248,6 +248,7 @@ static int run(args *a)
         mc.window_s = fmin(rep.window_s, (double)n / fs);
         mc.zero_pad = 4;
         mc.f_max_hz = fmin(rep.f_max_hz, 4.5 * s->order * tc->rpm_hi / 60.0);
+        mc.cancel = cli_cancel;
         if ((rc = reb_map_create(&map, &mc, NULL)) != REB_OK || (rc = reb_map_execute(map, s->sig.x)) != REB_OK) {
             cli_lib_error(CMD, "map for the figure", rc);
             goto done;

@@ -118,7 +118,8 @@ static void test_frequency_map_scipy(void **state)
 }
 
 /* The order map of the same run-up: the component is a horizontal line at order 3.5 and its track
- * reads its amplitude; the fixed 222 Hz line moves through the orders. */
+ * reads its amplitude; the fixed 222 Hz line moves through the orders. A cancelled execute stops
+ * at its poll and leaves the object as good as new. */
 static void test_order_map_runup(void **state)
 {
     (void)state;
@@ -152,6 +153,24 @@ static void test_order_map_runup(void **state)
     printf("order map: %zu frames x %zu bins (%zu samples/rev), track of order %.1f within %.2g %% of %.3f\n", nf,
            nb, reb_map_samples_per_rev(m), RU_Q, 100.0 * worst, RU_A);
     assert_true(worst < 0.005);
+    /* cancellation: polled before each step of execute (here the angular resampling and the
+     * frames); "stop" at either returns REB_ECANCELED there, and the next execute of the same
+     * object gives the map above bit for bit */
+    test_cancel cs = {0, 0, 0};
+    c.cancel = test_cancel_poll;
+    c.cancel_user = &cs;
+    reb_map *mc = NULL;
+    assert_int_equal(reb_map_create(&mc, &c, speed), REB_OK);
+    for (int k = 1; k <= 2; k++) {
+        cs = (test_cancel){0, k, 0};
+        test_cancel_expect(reb_map_execute(mc, x), &cs, k);
+    }
+    cs = (test_cancel){0, 0, 0};
+    assert_int_equal(reb_map_execute(mc, x), REB_OK);
+    assert_int_equal(cs.polls, 2);
+    assert_int_equal(reb_map_frames(mc), nf);
+    assert_memory_equal(reb_map_data(mc), reb_map_data(m), nf * nb * sizeof(double));
+    reb_map_destroy(mc);
     free(tr);
     reb_map_destroy(m);
     free(x);

@@ -490,31 +490,20 @@ static void test_callbacks(void **state)
  * at any poll stops the run there with REB_ECANCELED (message set, no further poll, no further
  * table, the report and the retained tables empty), and the next run of the same object gives the
  * tables of a fresh object bit for bit. */
-typedef struct {
-    int polls, stop_at; /* stop_at: 1-based poll that answers "stop"; 0 = never */
-    size_t tables;
-} cancel_state;
-
-static int cancel_cb(void *ctx)
-{
-    cancel_state *c = ctx;
-    return ++c->polls == c->stop_at;
-}
-
 static int count_cb(void *ctx, const reb_results_table *t)
 {
     (void)t;
-    ((cancel_state *)ctx)->tables++;
+    ((test_cancel *)ctx)->tables++;
     return REB_OK;
 }
 
-static void test_cancel(void **state)
+static void test_cancellation(void **state)
 {
     (void)state;
     gen g;
     generate(1.0, &g);
     reb_pipeline_input in = folder_input(&g);
-    cancel_state cs = {0, 0, 0};
+    test_cancel cs = {0, 0, 0};
     reb_pipeline_config cfg = reb_pipeline_config_default(FS);
     cfg.fault.order = 4.88;
     cfg.retain = 1;
@@ -522,7 +511,7 @@ static void test_cancel(void **state)
     reb_pipeline *fresh = run_ok(&cfg, &in);
     cfg.emit = count_cb;
     cfg.emit_ctx = &cs;
-    cfg.cancel = cancel_cb;
+    cfg.cancel = test_cancel_poll;
     cfg.cancel_user = &cs;
     reb_pipeline *p = run_ok(&cfg, &in);
     const int polls = cs.polls;
@@ -531,18 +520,15 @@ static void test_cancel(void **state)
     /* one poll before each table, and before the marker sets, the record and each order set */
     assert_int_equal(polls, (int)tables + 2 + (int)reb_pipeline_report_get(fresh)->n_sets);
     for (int k = 1; k <= polls; k++) {
-        cs = (cancel_state){0, k, 0};
-        reb_clear_error();
-        assert_int_equal(reb_pipeline_run(p, &in), REB_ECANCELED);
-        if (!strstr(reb_last_error(), "cancelled")) fail_msg("poll %d: message '%s'", k, reb_last_error());
-        assert_int_equal(cs.polls, k); /* stopped at that poll: no later one */
+        cs = (test_cancel){0, k, 0};
+        test_cancel_expect(reb_pipeline_run(p, &in), &cs, k);
         assert_true(cs.tables < tables);
         assert_int_equal(reb_pipeline_report_get(p)->n_sets, 0);
         assert_int_equal(reb_pipeline_table_count(p), 0);
     }
     /* the last poll comes before the last table: all but that one were emitted */
     assert_int_equal(cs.tables, tables - 1);
-    cs = (cancel_state){0, 0, 0};
+    cs = (test_cancel){0, 0, 0};
     assert_int_equal(reb_pipeline_run(p, &in), REB_OK);
     assert_int_equal(cs.tables, tables);
     assert_same_tables(p, fresh);
@@ -789,7 +775,7 @@ int main(void)
         cmocka_unit_test(test_threads_and_float), cmocka_unit_test(test_cwru),
         cmocka_unit_test(test_callbacks), cmocka_unit_test(test_sources_and_notes),
         cmocka_unit_test(test_invalid),        cmocka_unit_test(test_tacholess_source),
-        cmocka_unit_test(test_cancel),
+        cmocka_unit_test(test_cancellation),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -281,7 +281,7 @@ static void test_cwru_130(void **state)
     reb_signal_free(&rpm);
 }
 
-/* Same input, same output, bit for bit; a start speed pins the first frame. */
+/* Same input, same output, bit for bit (also after cancelled runs); a start speed pins the first frame. */
 static void test_determinism_and_start(void **state)
 {
     (void)state;
@@ -299,6 +299,28 @@ static void test_determinism_and_start(void **state)
         reb_tacholess_destroy(t);
     }
     assert_memory_equal(a, b, g.n * sizeof *a);
+    /* cancellation: polled after the envelope, every 64 frames and before each refinement pass;
+     * "stop" at any poll returns REB_ECANCELED there, and the next execute of the same object
+     * gives the estimate above bit for bit */
+    test_cancel cs = {0, 0, 0};
+    c.cancel = test_cancel_poll;
+    c.cancel_user = &cs;
+    reb_tacholess *tc = NULL;
+    assert_int_equal(reb_tacholess_create(&tc, &c), REB_OK);
+    reb_tacholess_report rep;
+    assert_int_equal(reb_tacholess_execute(tc, g.x, b, &rep), REB_OK);
+    const int polls = cs.polls;
+    assert_int_equal(polls, 1 + (int)((rep.n_frames + 63) / 64) + (int)c.iterations);
+    for (int k = 1; k <= polls; k++) {
+        cs = (test_cancel){0, k, 0};
+        test_cancel_expect(reb_tacholess_execute(tc, g.x, b, NULL), &cs, k);
+    }
+    cs = (test_cancel){0, 0, 0};
+    memset(b, 0, g.n * sizeof *b);
+    assert_int_equal(reb_tacholess_execute(tc, g.x, b, NULL), REB_OK);
+    assert_memory_equal(a, b, g.n * sizeof *a);
+    reb_tacholess_destroy(tc);
+    c.cancel = NULL;
     /* a start speed far from the truth (600 rpm) forces the ridge's first frame near it */
     c.start_rpm = 1500.0;
     c.bandwidth_hz = 0.0;

@@ -202,7 +202,8 @@ typedef struct {
                                      "vibration_bearing": markers reconstructed (Formulas 3, 4) from
                                      the shaft speed estimated from the signal itself with this
                                      configuration (tacholess.h; its fs_hz and n are the run's, an
-                                     order that is not > 0 means the fault order); its speed is a
+                                     order that is not > 0 means the fault order, a NULL cancel
+                                     the run's cfg.cancel); its speed is a
                                      table ("tacholess/speed", "tacholess/ridge") and, with a true
                                      speed, compared with it (report.tacholess_*). Memory: the
                                      estimator's own envelope and buffers (about 24 bytes per sample,

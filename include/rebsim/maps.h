@@ -44,6 +44,7 @@
 
 #include <stddef.h>
 
+#include "rebsim/error.h"
 #include "rebsim/spectrum.h"
 
 #ifdef __cplusplus
@@ -78,6 +79,10 @@ typedef struct {
                               smallest 2^a 3^b 5^c 7^d at least the longest revolution's sample
                               count (reb_order_auto_spc: never coarser than the time grid, so no
                               aliasing) */
+    reb_cancel_fn cancel;  /* cancellation (error.h): polled by execute before each of its steps
+                              (envelope, angular resampling, frames); nonzero stops it with
+                              REB_ECANCELED (the map then incomplete). NULL (default) = never */
+    void *cancel_user;     /* passed to cancel */
 } reb_map_config;
 
 /* The defaults above for a map of the given domain of n samples at fs_hz. */
@@ -99,8 +104,9 @@ int reb_map_create(reb_map **out, const reb_map_config *cfg, const double *speed
 int reb_map_create_markers(reb_map **out, const reb_map_config *cfg, const double *t_s, size_t m,
                            double marker_order);
 
-/* Compute the map of x[n] (not modified). Returns REB_OK or REB_EINVAL (a NaN or infinite
- * sample). Does not allocate. */
+/* Compute the map of x[n] (not modified). Returns REB_OK, REB_EINVAL (a NaN or infinite
+ * sample) or REB_ECANCELED (cfg.cancel asked to stop; execute may be called again). Does not
+ * allocate. */
 int reb_map_execute(reb_map *m, const double *x);
 
 size_t reb_map_frames(const reb_map *m);

@@ -68,6 +68,8 @@
 
 #include <stddef.h>
 
+#include "rebsim/error.h"
+
 #ifdef __cplusplus
 extern "C" {
 #endif
@@ -105,6 +107,10 @@ typedef struct {
     unsigned iterations;    /* refinement passes, 1..20; default 4 */
     unsigned refine_harmonics; /* harmonics of the component used by the refinement, 1..harmonics;
                                default 1 (harmonics above f_max_hz at rpm_hi are skipped) */
+    reb_cancel_fn cancel;   /* cancellation (error.h): polled by execute after the envelope (or
+                               filter), every 64 STFT frames and before each refinement pass;
+                               nonzero stops it with REB_ECANCELED. NULL (default) = never */
+    void *cancel_user;      /* passed to cancel */
 } reb_tacholess_config;
 
 /* The defaults above for a record of n samples at fs_hz, tracking order K within rpm_lo..rpm_hi
@@ -139,7 +145,8 @@ int reb_tacholess_create(reb_tacholess **out, const reb_tacholess_config *cfg);
 
 /* speed_hz[n] = estimated shaft speed in Hz at t = i / fs_hz (caller-owned); rep (may be NULL)
  * receives the summary above. x[n] is not modified.
- * Returns REB_OK or REB_EINVAL (a NaN or infinite sample). Does not allocate. */
+ * Returns REB_OK, REB_EINVAL (a NaN or infinite sample) or REB_ECANCELED (cfg.cancel asked to
+ * stop; speed_hz and rep are then not set, the object stays usable). Does not allocate. */
 int reb_tacholess_execute(reb_tacholess *t, const double *x, double *speed_hz, reb_tacholess_report *rep);
 
 /* The ridge of the last execute: n_frames coarse speeds in Hz (before refinement) at the frame

@@ -262,19 +262,30 @@ int reb_map_create_markers(reb_map **out, const reb_map_config *cfg, const doubl
     return finish(out, m, rc);
 }
 
+/* cfg.cancel: REB_ECANCELED (message set) when it asks to stop, else REB_OK */
+static int reb__map_cancelled(const reb_map *m, const char *before)
+{
+    if (!m->cfg.cancel || !m->cfg.cancel(m->cfg.cancel_user)) return REB_OK;
+    return reb__error(REB_ECANCELED, "map: cancelled before %s (the cancel callback asked to stop)", before);
+}
+
 int reb_map_execute(reb_map *m, const double *x)
 {
     assert(m && x);
     int rc;
     const double *src = x;
     if (m->env) {
-        if ((rc = reb_envelope_execute(m->env, x, m->work)) != REB_OK) return rc;
+        if ((rc = reb__map_cancelled(m, "the envelope")) || (rc = reb_envelope_execute(m->env, x, m->work)) != REB_OK)
+            return rc;
         src = m->work;
     }
     if (m->rs) {
-        if ((rc = reb_resampler_execute(m->rs, src, m->angle, NULL, NULL)) != REB_OK) return rc;
+        if ((rc = reb__map_cancelled(m, "the angular resampling")) ||
+            (rc = reb_resampler_execute(m->rs, src, m->angle, NULL, NULL)) != REB_OK)
+            return rc;
         src = m->angle;
     }
+    if ((rc = reb__map_cancelled(m, "the frames"))) return rc;
     return reb_stft_execute(m->stft, src, m->data);
 }
 

@@ -525,6 +525,7 @@ static int reb__step_tacholess(reb_pipeline *p, const reb_pipeline_input *in, do
     reb_pipeline_report *R = &p->rep;
     const double fs = p->cfg.fs_hz;
     reb_tacholess_config tc = *in->tacholess;
+    if (!tc.cancel) tc.cancel = p->cfg.cancel, tc.cancel_user = p->cfg.cancel_user; /* the run's own */
     tc.fs_hz = fs;
     tc.n = in->n;
     if (!(tc.order > 0.0)) tc.order = R->fault_order;

@@ -377,11 +377,19 @@ static double cand_score(const reb_tacholess *t, size_t k)
 }
 
 /* Dynamic programming over frames and candidates, then the sub-grid refinement of each frame. */
+/* cfg.cancel: REB_ECANCELED (message set) when it asks to stop, else REB_OK */
+static int cancelled(const reb_tacholess *t, const char *before)
+{
+    if (!t->cfg.cancel || !t->cfg.cancel(t->cfg.cancel_user)) return REB_OK;
+    return reb__error(REB_ECANCELED, "tacholess: cancelled before %s (the cancel callback asked to stop)", before);
+}
+
 static int ridge_search(reb_tacholess *t, double *mean_score, size_t *at_limit)
 {
     const size_t ns = t->ns, J = t->jmax;
     int rc;
     for (size_t j = 0; j < t->frames; j++) {
+        if (j % 64 == 0 && (rc = cancelled(t, "the ridge search"))) return rc;
         if ((rc = frame_log(t, j)) != REB_OK) return rc;
         for (size_t k = 0; k < ns; k++) t->score[k] = cand_score(t, k);
         if (j == 0) {
@@ -490,14 +498,16 @@ static void clamp_range(reb_tacholess *t)
 }
 
 /* Phase demodulation around the current estimate (header, step 3). */
-static void refine(reb_tacholess *t)
+static int refine(reb_tacholess *t)
 {
     const reb_tacholess_config *c = &t->cfg;
     const size_t nd = t->nd;
     smooth(t->wr, t->r, nd);
     clamp_range(t);
     const double top_hz = c->rpm_hi / 60.0 * c->order;
+    int rc;
     for (unsigned it = 0; it < c->iterations; it++) {
+        if ((rc = cancelled(t, "a refinement pass"))) return rc;
         t->theta[0] = 0.0;
         for (size_t i = 1; i < nd; i++) t->theta[i] = t->theta[i - 1] + 0.5 * (t->r[i - 1] + t->r[i]) / t->fa;
         memset(t->num, 0, nd * sizeof *t->num);
@@ -539,6 +549,7 @@ static void refine(reb_tacholess *t)
         smooth_weighted(t->pr, t->wk, t->den, t->r, nd);
         clamp_range(t);
     }
+    return REB_OK;
 }
 
 int reb_tacholess_execute(reb_tacholess *t, const double *x, double *speed_hz, reb_tacholess_report *rep)
@@ -552,14 +563,18 @@ int reb_tacholess_execute(reb_tacholess *t, const double *x, double *speed_hz, r
         if ((rc = reb__check_finite(x, c->n, "tacholess input")) != REB_OK) return rc;
         if ((rc = reb_filter_filtfilt(t->aa, x, t->work, c->n)) != REB_OK) return rc;
     }
+    if ((rc = cancelled(t, "the decimation"))) return rc;
     for (size_t i = 0; i < t->nd; i++) t->sd[i] = t->work[i * t->dec];
 
     double mean_score = 0.0;
     size_t at_limit = 0;
     if ((rc = ridge_search(t, &mean_score, &at_limit)) != REB_OK) return rc;
     ridge_to_grid(t);
-    if (c->bandwidth_hz > 0.0) refine(t);
-    else clamp_range(t);
+    if (c->bandwidth_hz > 0.0) {
+        if ((rc = refine(t)) != REB_OK) return rc;
+    } else {
+        clamp_range(t);
+    }
 
     /* back to the signal's grid */
     double sum = 0.0, mn = INFINITY, mx = -INFINITY;

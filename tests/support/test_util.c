@@ -15,6 +15,8 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include "rebsim/error.h"
+
 const char *test_data_dir(void)
 {
     static char buf[4096];
@@ -101,6 +103,19 @@ double *test_calloc_d(size_t n)
     double *p = calloc(n, sizeof *p);
     assert_non_null(p);
     return p;
+}
+
+int test_cancel_poll(void *ctx)
+{
+    test_cancel *c = ctx;
+    return ++c->polls == c->stop_at;
+}
+
+void test_cancel_expect(int rc, const test_cancel *c, int k)
+{
+    if (rc != REB_ECANCELED) fail_msg("stop at poll %d: code %d (%s), expected REB_ECANCELED", k, rc, reb_last_error());
+    if (!strstr(reb_last_error(), "cancelled")) fail_msg("stop at poll %d: message '%s'", k, reb_last_error());
+    assert_int_equal(c->polls, k);
 }
 
 reb_speed_config test_table_config(const double *t, const double *v, size_t n, reb_interp interp)

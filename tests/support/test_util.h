@@ -31,6 +31,17 @@ void test_write_f64(const char *dir, const char *name, const double *x, size_t n
  * /usr/bin/python3 itself is absent (message printed). */
 int test_python(const char *script, const char *args);
 
+/* Cancellation tests (reb_cancel_fn): test_cancel_poll(c) counts the polls in c->polls and answers
+ * "stop" at poll c->stop_at (1-based; 0 = never); tables is free for the test (tables emitted).
+ * test_cancel_expect(rc, c, k): the call stopped at poll k returned REB_ECANCELED, its message says
+ * "cancelled", and no poll came after it. */
+typedef struct {
+    int polls, stop_at;
+    size_t tables;
+} test_cancel;
+int test_cancel_poll(void *ctx);
+void test_cancel_expect(int rc, const test_cancel *c, int k);
+
 /* A table speed profile over rows (t[i] s, v[i] Hz), i < n (arrays borrowed). */
 reb_speed_config test_table_config(const double *t, const double *v, size_t n, reb_interp interp);
 
