@@ -27,8 +27,9 @@ enum {
     REB_ECANCELED = -9  /* the caller's cancel callback asked a long call to stop (reb_cancel_fn) */
 };
 
-/* Cancellation of long calls (dataset runs): a call that takes a reb_cancel_fn polls it between
- * units of work (a chunk, an example, a block) and, when it returns nonzero, stops, removes the
+/* Cancellation of long calls (dataset runs; the cancel field of reb_pipeline_config,
+ * reb_tacholess_config and reb_map_config): a call that takes a reb_cancel_fn polls it between
+ * units of work (a chunk, an example, a block, a stage) and, when it returns nonzero, stops, removes the
  * temporaries it made and returns REB_ECANCELED. The library installs no signal handler and keeps
  * no global state for this: a program sets a flag in its own SIGINT/SIGTERM handler and returns
  * that flag here, so that it unwinds normally. Called from the thread that made the call. */
