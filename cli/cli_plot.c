@@ -21,8 +21,10 @@ int cli_plot_open(cli_plot *cp, const char *cmd, reb_outset *set, int *rc)
     cp->set = set;
     cp->rc = rc;
     /* PLplot writes to a path, the output set takes content: a scratch file in the output folder
-     * (same file system, known writable) joins the two. */
-    snprintf(cp->scratch, sizeof cp->scratch, "%s/.rebsim-plot-XXXXXX", reb_outset_dir(set));
+     * (same file system, known writable) joins the two. Named like the set's temporaries
+     * (".<name>.tmp-<pid>-XXXXXX"), so that the next run into the folder removes it when a SIGKILL
+     * left it behind. */
+    snprintf(cp->scratch, sizeof cp->scratch, "%s/.rebsim-plot.tmp-%ld-XXXXXX", reb_outset_dir(set), (long)getpid());
     int fd = mkstemp(cp->scratch);
     if (fd < 0) {
         cli_error(cmd, "%s: cannot create a scratch file for the figures", reb_outset_dir(set));

@@ -31,7 +31,8 @@ typedef struct {
     size_t n_figs;      /* figures written (PNG + SVG each) */
 } cli_plot;
 
-/* Start drawing into set: creates the hidden scratch file <dir>/.rebsim-plot-XXXXXX. Returns 0, or
+/* Start drawing into set: creates the hidden scratch file <dir>/.rebsim-plot.tmp-<pid>-XXXXXX (removed by
+ * cli_plot_close; left by a SIGKILL, the next output set in the folder removes it). Returns 0, or
  * REB_EXIT_FAIL (printed; *rc set). cli_plot_close must be called before the set is committed or
  * destroyed (it removes the scratch file, so a folder the set created can be removed again). */
 int cli_plot_open(cli_plot *cp, const char *cmd, reb_outset *set, int *rc);

@@ -129,6 +129,19 @@ has_tmp "$d" && ok || bad "SIGKILL: nothing left to clean (test broken)"
 has_tmp "$d" && bad "temporaries of the killed run are still there: $(ls -A "$d" | tr '\n' ' ')" || ok
 [ -s "$d/meta.json" ] && ok || bad "run after SIGKILL wrote no meta.json"
 
+# a SIGKILLed paper leaves its figure scratch file and temporaries (pid-named); the next run removes them
+d="$tmp/kill9paper"
+mkdir -p "$d"
+"$REB" paper -o "$d" > /dev/null 2>&1 &
+pid=$!
+k=0
+while [ $k -lt 200 ] && ! ls -A "$d" 2>/dev/null | grep -q '^\.rebsim-plot\.tmp-'; do sleep 0.05; k=$((k + 1)); done
+kill -9 $pid
+wait $pid 2> /dev/null
+ls -A "$d" | grep -q '^\.rebsim-plot\.tmp-' && ok || bad "paper SIGKILL: no figure scratch file left (test broken)"
+"$REB" generate --duration 0.05 -o "$d" --quiet || bad "run after the killed paper failed"
+has_tmp "$d" && bad "paper SIGKILL: temporaries still there: $(ls -A "$d" | tr '\n' ' ')" || ok
+
 # two writers into one folder: the second is refused with one line while the first runs
 d="$tmp/lock"
 mkdir -p "$d"
