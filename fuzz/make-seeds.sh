@@ -96,8 +96,8 @@ printf '{"seed": 1, "run_to_failure": {"duration_s": 0.05, "law": "step", "steps
   for tok in '{' '}' '[' ']' ':' ',' 'null' 'true' 'false' '0' '-1' '1e308' '-0.0' '4.88' '"'; do printf '"%s"\n' "$(printf '%s' "$tok" | sed 's/"/\\"/g')"; done
 } > "$W/json.tok"
 { cat "$W/json.tok"; grep -o '"[a-z_0-9]*"' "$SRC/src/dataset/spec.c" | sort -u | sed 's/"\(.*\)"/"\\"\1\\""/'; } > "$OUT/dict/spec.dict"
-{ cat "$W/json.tok"; grep -o '[FE]("[a-z_0-9]*"' "$SRC/cli/gen_params.c" | sed 's/^[FE](//' | sort -u | sed 's/"\(.*\)"/"\\"\1\\""/'
+{ cat "$W/json.tok"; grep -o '[FE]("[a-z_0-9]*"' "$SRC/src/model/genjob.c" | sed 's/^[FE](//' | sort -u | sed 's/"\(.*\)"/"\\"\1\\""/'
   printf '"\\"parameters\\""\n"\\"inputs\\""\n'
-  grep -o '"[a-z0-9]*"' "$SRC/cli/gen_params.c" | sort -u | sed 's/"\(.*\)"/"\\"\1\\""/'; } > "$OUT/dict/meta.dict"
+  grep -o '"[a-z0-9]*"' "$SRC/src/model/genjob.c" | sort -u | sed 's/"\(.*\)"/"\\"\1\\""/'; } > "$OUT/dict/meta.dict"
 n=$(find "$OUT" -type f | wc -l)
 echo "fuzz seeds: $n files in $OUT"
