@@ -59,7 +59,8 @@ class PipelineConfig(Structure):  # reb_pipeline_config
     _fields_ = [("struct_size", c_size_t), ("fs_hz", c_double), ("spectrum", _Spectrum), ("mask", _Mask),
                 ("envelope", _EnvelopeConfig), ("fault", _Fault), ("tacho", _Tacho), ("order", _Order),
                 ("fft_exact", c_int), ("threads", c_uint), ("emit", c_void_p), ("emit_ctx", c_void_p),
-                ("retain", c_int), ("arrays", c_uint), ("progress", c_void_p), ("progress_ctx", c_void_p)]
+                ("retain", c_int), ("arrays", c_uint), ("progress", c_void_p), ("progress_ctx", c_void_p),
+                ("cancel", c_void_p), ("cancel_user", c_void_p)]
 
 
 class TacholessConfig(Structure):  # reb_tacholess_config (tacholess.h)
@@ -68,7 +69,7 @@ class TacholessConfig(Structure):  # reb_tacholess_config (tacholess.h)
                 ("bp_hi_hz", c_double), ("lp_hz", c_double), ("filter_order", c_int), ("f_max_hz", c_double),
                 ("harmonics", c_uint), ("window_s", c_double), ("hop_s", c_double), ("n_speeds", c_size_t),
                 ("accel_rpm_s", c_double), ("bandwidth_hz", c_double), ("iterations", c_uint),
-                ("refine_harmonics", c_uint)]
+                ("refine_harmonics", c_uint), ("cancel", c_void_p), ("cancel_user", c_void_p)]
 
 
 class _TacholessReport(Structure):  # reb_tacholess_report
