@@ -21,8 +21,10 @@ int cli_plot_open(cli_plot *cp, const char *cmd, reb_outset *set, int *rc)
     cp->set = set;
     cp->rc = rc;
     /* PLplot writes to a path, the output set takes content: a scratch file in the output folder
-     * (same file system, known writable) joins the two. */
-    snprintf(cp->scratch, sizeof cp->scratch, "%s/.rebsim-plot-XXXXXX", reb_outset_dir(set));
+     * (same file system, known writable) joins the two. Named like the set's temporaries
+     * (".<name>.tmp-<pid>-XXXXXX"), so that the next run into the folder removes it when a SIGKILL
+     * left it behind. */
+    snprintf(cp->scratch, sizeof cp->scratch, "%s/.rebsim-plot.tmp-%ld-XXXXXX", reb_outset_dir(set), (long)getpid());
     int fd = mkstemp(cp->scratch);
     if (fd < 0) {
         cli_error(cmd, "%s: cannot create a scratch file for the figures", reb_outset_dir(set));
@@ -159,6 +161,8 @@ static int put_format(cli_plot *cp, const reb_figure *f, const char *file, reb_p
 int cli_plot_save(cli_plot *cp, reb_figure *f, const char *name)
 {
     int ok = 0;
+    /* SIGINT/SIGTERM: draw no more figures; the command stops at its commit (cli_commit) */
+    if (!*cp->rc && cli_interrupt_check(cp->cmd)) *cp->rc = REB_EXIT_FAIL;
     if (!*cp->rc && f && cp->have_scratch) {
         char png[256], svg[256];
         snprintf(png, sizeof png, "%s.png", name);

@@ -32,7 +32,8 @@ typedef struct {
     size_t n_figs;      /* figures written (PNG + SVG each) */
 } cli_plot;
 
-/* Start drawing into set: creates the hidden scratch file <dir>/.rebsim-plot-XXXXXX. Returns 0, or
+/* Start drawing into set: creates the hidden scratch file <dir>/.rebsim-plot.tmp-<pid>-XXXXXX (removed by
+ * cli_plot_close; left by a SIGKILL, the next output set in the folder removes it). Returns 0, or
  * REB_EXIT_FAIL (printed; *rc set). cli_plot_close must be called before the set is committed or
  * destroyed (it removes the scratch file, so a folder the set created can be removed again). */
 int cli_plot_open(cli_plot *cp, const char *cmd, reb_outset *set, int *rc);
@@ -59,7 +60,8 @@ void cli_plot_oom(cli_plot *cp);
 /* A figure of n_panels stacked panels, 1200 x height_px pixels, with the footer as caption. */
 reb_figure *cli_plot_figure(cli_plot *cp, size_t n_panels, size_t height_px, const char *title);
 /* Write f as NAME.png and NAME.svg into the set and destroy f (also when f is NULL or *rc is set:
- * then nothing is written). Returns 0 when both files were added, else -1. */
+ * then nothing is written; after SIGINT/SIGTERM nothing is drawn, the "interrupted" line is
+ * printed and *rc set). Returns 0 when both files were added, else -1. */
 int cli_plot_save(cli_plot *cp, reb_figure *f, const char *name);
 
 /* Series defaults with a label, palette colour (or REB_COLOR_AUTO/BLACK) and style. */

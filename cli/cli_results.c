@@ -72,6 +72,7 @@ int cli_results_summary_attrs(reb_results *res, const char *summary_json)
 
 int cli_pipeline_error(const char *cmd, const char *what, int code)
 {
+    if (code == REB_ECANCELED && cli_interrupt_check(cmd)) return REB_EXIT_FAIL;
     const char *msg = reb_last_error();
     if (!msg[0]) msg = reb_strerror(code);
     char named[1024];

@@ -433,13 +433,6 @@ static int gen_plot_draw(gen_plot *g, reb_outset *set, const reb_genjob_params *
     return rc ? -1 : 0;
 }
 
-/* The one line for a run stopped by SIGINT/SIGTERM: nothing was committed. */
-static void interrupted_error(void)
-{
-    cli_error(CMD, "interrupted by %s: nothing written (the temporaries are removed)",
-              cli_signal_name(cli_interrupted()));
-}
-
 /* Stream the job into the output set (and into gp when figures are wanted). Returns 0 or -1
  * (message printed). */
 static int stream(reb_genjob *job, reb_outset *set, gen_plot *gp)
@@ -500,7 +493,7 @@ static int stream(reb_genjob *job, reb_outset *set, gen_plot *gp)
                   "far above --fs %g Hz", p->block, p->cfg.impacts.order, p->cfg.fs_hz);
         return -1;
     }
-    if (rc == REB_ECANCELED) return interrupted_error(), -1;
+    if (rc == REB_ECANCELED && cli_interrupt_check(CMD)) return -1;
     if (rc != REB_OK) return cli_lib_error(CMD, "generation", rc), -1;
     return 0;
 }
@@ -589,15 +582,11 @@ static int run(const reb_genjob_params *given, const char *outdir, int quiet, in
     if (!(text = meta_text(job))) goto done;
     rc = reb_outset_add_text(set, "meta.json", text);
     if (rc == REB_OK && plot && gen_plot_draw(&gp, set, p, s) != 0) goto done;
-    if (rc == REB_OK && cli_interrupted()) {
-        interrupted_error();
-        goto done;
-    }
-    if (rc == REB_OK) rc = reb_outset_commit(set);
     if (rc != REB_OK) {
         cli_lib_error(CMD, "output", rc);
         goto done;
     }
+    if (cli_commit(CMD, set) != 0) goto done;
     if (!quiet) {
         const double mean_period = reb_genjob_impacts(job) > 1 ? reb_genjob_mean_period_s(job) : 0.0;
         const char *ext = reb_out_format_ext(p->format);

@@ -370,6 +370,7 @@ static int make_map(args *a, const speed_info *sp, int k, map_out *o)
     c.f_max_hz = env ? 0.0 : a->fmax;
     c.order_max = env ? 0.0 : a->order_max;
     c.samples_per_rev = a->spr;
+    c.cancel = cli_cancel; /* SIGINT/SIGTERM: stop before the next step */
     int rc = order && sp->t ? reb_map_create_markers(&o->m, &c, sp->t, sp->m, sp->marker_order)
                             : reb_map_create(&o->m, &c, sp->speed_hz);
     if (rc == REB_OK) rc = reb_map_execute(o->m, s->sig.x);
@@ -385,8 +386,8 @@ static int make_map(args *a, const speed_info *sp, int k, map_out *o)
         else if (strstr(msg, "top order")) opt = "--order-max";
         else if (strstr(msg, "frame") || strstr(msg, "window")) opt = order ? "--frame-rev" : env ? "--env-frame" : "--frame";
         else if (strstr(msg, "envelope")) opt = "--hp, --band-hi, --lp";
-        if (opt) cli_error(CMD, "%s map: %s (%s)", map_names[k], msg[0] ? msg : reb_strerror(rc), opt);
-        else cli_lib_error(CMD, map_names[k], rc);
+        if (opt && rc != REB_ECANCELED) cli_error(CMD, "%s map: %s (%s)", map_names[k], msg[0] ? msg : reb_strerror(rc), opt);
+        else cli_lib_error(CMD, map_names[k], rc); /* REB_ECANCELED: the "interrupted" line */
         return -1;
     }
     const size_t nf = reb_map_frames(o->m), nb = reb_map_bins(o->m);
@@ -601,8 +602,8 @@ static int run(args *a)
         a->orders[a->n_orders++] = 2.0;
         for (int h = 1; h <= 3 && s->order > 0.0; h++) a->orders[a->n_orders++] = h * s->order;
     }
-    for (int k = 0; k < N_MAPS; k++)
-        if (a->want[k] && make_map(a, &sp, k, &mo[k]) != 0) goto done;
+    for (int k = 0; k < N_MAPS; k++) /* SIGINT/SIGTERM: checked before each map and each file */
+        if (cli_interrupt_check(CMD) || (a->want[k] && make_map(a, &sp, k, &mo[k]) != 0)) goto done;
 
     if ((rc = reb_outset_create(&set, a->outdir)) != REB_OK) {
         cli_lib_error(CMD, "output folder", rc);
@@ -610,8 +611,10 @@ static int run(args *a)
     }
     if ((rc = reb_results_create(&res, set, s->format, "maps")) != REB_OK) goto fail_res;
     const char *unit = s->builtin_pulse ? "g" : "1";
-    for (int k = 0; k < N_MAPS; k++)
+    for (int k = 0; k < N_MAPS; k++) {
+        if (cli_interrupt_check(CMD)) goto done;
         if (a->want[k] && (rc = write_map(res, a, k, &mo[k], unit)) != REB_OK) goto fail_res;
+    }
     json_object_set_new(js, "signal_file", json_string(s->sig_path));
     json_object_set_new(js, "fs_hz", json_real(s->sig.fs_hz));
     json_object_set_new(js, "samples", json_integer((json_int_t)s->sig.n));
@@ -658,10 +661,7 @@ static int run(args *a)
         cli_plot_close(&cp);
         if (prc) goto done;
     }
-    if ((rc = reb_outset_commit(set)) != REB_OK) {
-        cli_lib_error(CMD, "output", rc);
-        goto done;
-    }
+    if (cli_commit(CMD, set) != 0) goto done;
     if (!a->quiet) {
         printf("rebsim map: %zu samples at %g Hz, speed from %s", s->sig.n, s->sig.fs_hz, sp.source);
         if (sp.tacholess) printf(" (mean %.1f rpm)", sp.tl.mean_rpm);

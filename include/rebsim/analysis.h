@@ -223,6 +223,14 @@ typedef struct {
      * the stage's name ("envelope", "order tracking: shaft markers", ...). NULL = none. */
     void (*progress)(void *ctx, double fraction, const char *stage);
     void *progress_ctx;
+
+    /* Cancellation (error.h): cancel(cancel_user) is polled between stages and before each table
+     * is emitted (marker sets, record spectrum, envelope, each order set: at most a stage of work,
+     * well under a second per minute of a 25 kHz record, between two polls); nonzero stops the run
+     * with REB_ECANCELED (message "analysis cancelled ..."), the report empty as after any failure.
+     * The object stays usable: the next run is unaffected. NULL (default) = never. */
+    reb_cancel_fn cancel;
+    void *cancel_user;
 } reb_pipeline_config;
 
 /* Defaults for a signal at fs_hz (the values above), struct_size set. */
@@ -253,7 +261,8 @@ typedef struct {
                                      "vibration_bearing": markers reconstructed (Formulas 3, 4) from
                                      the shaft speed estimated from the signal itself with this
                                      configuration (tacholess.h; its fs_hz and n are the run's, an
-                                     order that is not > 0 means the fault order); its speed is a
+                                     order that is not > 0 means the fault order, a NULL cancel
+                                     the run's cfg.cancel); its speed is a
                                      table ("tacholess/speed", "tacholess/ridge") and, with a true
                                      speed, compared with it (report.tacholess_*). Memory: the
                                      estimator's own envelope and buffers (about 24 bytes per sample,
@@ -426,7 +435,8 @@ int reb_pipeline_create(reb_pipeline **out, const reb_pipeline_config *cfg);
  * Returns REB_OK; REB_EINVAL (an input field out of range, NaN samples, too few markers,
  * inconsistent sources, a fault order with no speed information to turn it into a frequency);
  * REB_ENODATA (no marker in a marker array or tacho); REB_ERANGE (markers outside the record);
- * REB_ENOMEM; REB_EINTERNAL; or the code returned by emit. After a failure the report is empty. */
+ * REB_ENOMEM; REB_EINTERNAL; REB_ECANCELED (cfg.cancel asked to stop); or the code returned by emit.
+ * After a failure the report is empty. */
 int reb_pipeline_run(reb_pipeline *p, const reb_pipeline_input *in);
 
 /* The numbers of the last successful run (owned by p). Never NULL. */
