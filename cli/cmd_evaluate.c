@@ -389,6 +389,10 @@ int cmd_evaluate(int argc, char **argv)
     cli_progress_init(&pg, CMD, quiet, "examples");
     const char *ka = getenv("REB_EVAL_TEST_KILL_AFTER");
     if (ka) pg.kill_after = (size_t)strtoul(ka, NULL, 10);
+    /* the run's messages name its configuration's fields (evaluate.h), as dataset's do */
+    static const cli_field fields[] = {{"resume", "--resume", 1}, {"threads", "--threads", 0}};
+    const cli_names names = {fields, 2, 0, {out, ps.positional[0], NULL, NULL}};
+    cli_set_names(&names);
     reb_eval_run_config rc = reb_eval_run_config_default(out);
     rc.threads = threads;
     rc.resume = resume;
@@ -398,7 +402,9 @@ int cmd_evaluate(int argc, char **argv)
     size_t before = 0;
     int lrc = reb_eval_run(s, &rc, &before);
     if (lrc == REB_ECANCELED) {
-        cli_error(CMD, "interrupted by %s: %s", cli_signal_name(cli_interrupted()), reb_last_error());
+        char named[1024];
+        cli_name_options(reb_last_error(), NULL, named, sizeof named);
+        cli_error(CMD, "interrupted by %s: %s", cli_signal_name(cli_interrupted()), named);
         code = REB_EXIT_FAIL;
         goto done;
     } else if (lrc != REB_OK) {

@@ -97,7 +97,7 @@ int reb_dataset_run(const reb_dataset_spec *spec, const reb_dataset_run_config *
         return reb__error(REB_EINVAL, "shard %zu of %zu: must be 1..N", cfg->shard_index + 1, cfg->shard_count);
     int rc = reb__ds_precheck(spec); /* a spec that cannot run writes nothing */
     if (rc) return rc;
-    size_t c0, c1, finished;
+    size_t c0, c1;
     reb_dataset_shard_range(spec, cfg->shard_index, cfg->shard_count, &c0, &c1);
     size_t M = spec->chunk, n = spec->count;
     /* Every bookkeeping array before the folder is touched: a count or chunk size too large for
@@ -111,13 +111,10 @@ int reb_dataset_run(const reb_dataset_spec *spec, const reb_dataset_run_config *
     if (!todo || !x.batch || !x.zbatch)
         rc = reb__error(REB_ENOMEM, "out of memory for %zu chunk(s) of %zu example(s) in flight", c1 - c0, window);
     int lock_fd = -1; /* the folder's lock for the run (reb__dir_identity) */
-    if (!rc) rc = reb__dir_identity(cfg->out_dir, "spec.json", spec->canonical, &lock_fd);
-    if (!rc) rc = reb__chunk_dir_scan(cfg->out_dir, "data", ".h5", c0, c1, cfg->resume, &finished);
-    if (!rc && finished && !cfg->resume)
-        rc = reb__error(REB_EINVAL, "'%s' already holds %zu chunk file(s) of this shard: run again with resume",
-                        cfg->out_dir, finished);
     size_t n_todo = 0, before = 0;
-    if (!rc) rc = reb__chunk_dir_todo(cfg->out_dir, "data", ".h5", c0, c1, n, M, todo, &n_todo, &before);
+    if (!rc)
+        rc = reb__chunk_dir_open(cfg->out_dir, spec->canonical, "data", ".h5", c0, c1, n, M, cfg->resume, todo, &n_todo,
+                                 &before, &lock_fd);
     if (n_done_before) *n_done_before = before;
     if (!rc) {
         reb__runner r;

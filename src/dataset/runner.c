@@ -120,6 +120,21 @@ int reb__chunk_dir_todo(const char *dir, const char *prefix, const char *ext, si
     return REB_OK;
 }
 
+int reb__chunk_dir_open(const char *dir, const char *canonical, const char *prefix, const char *ext, size_t c0,
+                        size_t c1, size_t n_items, size_t chunk, int resume, size_t *todo, size_t *n_todo,
+                        size_t *n_done, int *lock_fd)
+{
+    size_t finished = 0;
+    *n_todo = *n_done = 0;
+    int rc = reb__dir_identity(dir, "spec.json", canonical, lock_fd);
+    if (!rc) rc = reb__chunk_dir_scan(dir, prefix, ext, c0, c1, resume, &finished);
+    if (!rc && finished && !resume)
+        rc = reb__error(REB_EINVAL, "'%s' already holds %zu chunk file(s) of this run: run again with resume", dir,
+                        finished);
+    if (!rc) rc = reb__chunk_dir_todo(dir, prefix, ext, c0, c1, n_items, chunk, todo, n_todo, n_done);
+    return rc;
+}
+
 typedef struct {
     const reb__runner *r;
     size_t window;            /* slots; workers stay < written + window */

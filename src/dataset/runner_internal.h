@@ -65,4 +65,14 @@ int reb__chunk_dir_todo(const char *dir, const char *prefix, const char *ext, si
  * rebsim run), REB_ENOMEM. */
 int reb__dir_identity(const char *dir, const char *name, const char *text, int *lock_fd);
 
+/* The start of a chunked run into dir, shared by the dataset and the evaluation: the folder locked
+ * and identified by spec.json holding canonical (reb__dir_identity), the finished chunk files of
+ * [c0, c1) counted (their temporaries removed when resume), a folder that already holds some
+ * refused unless resume, and the chunks left to do (reb__chunk_dir_todo; todo has room for
+ * c1 - c0). *lock_fd as reb__dir_identity's (the caller unlocks it, also after a failure). Returns
+ * REB_OK or their codes (REB_EINVAL: chunk files there and no resume). */
+int reb__chunk_dir_open(const char *dir, const char *canonical, const char *prefix, const char *ext, size_t c0,
+                        size_t c1, size_t n_items, size_t chunk, int resume, size_t *todo, size_t *n_todo,
+                        size_t *n_done, int *lock_fd);
+
 #endif

@@ -108,7 +108,7 @@ static int read_chunk(reb_eval_results *r, const char *dir, size_t c)
     char name[64], path[4200];
     reb__eval_chunk_name(name, sizeof name, c);
     snprintf(path, sizeof path, "%s/%s", dir, name);
-    if (access(path, F_OK) != 0) return reb__error(REB_ENODATA, "'%s' is missing: the run is not complete (--resume)", path);
+    if (access(path, F_OK) != 0) return reb__error(REB_ENODATA, "'%s' is missing: the run is not complete (run again with resume)", path);
     reb_table t;
     int rc = reb_table_read(&t, path);
     if (rc) return rc;

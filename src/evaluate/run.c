@@ -114,13 +114,10 @@ int reb_eval_run(const reb_eval_spec *s, const reb_eval_run_config *cfg, size_t 
     if (rc) return rc;
     size_t *todo = reb__malloc_array(n_chunks ? n_chunks : 1, sizeof *todo);
     if (!todo) return REB_ENOMEM;
-    size_t finished = 0, n_todo = 0, before = 0;
+    size_t n_todo = 0, before = 0;
     int lock_fd = -1; /* the folder's lock for the run (reb__dir_identity) */
-    rc = reb__dir_identity(cfg->out_dir, "spec.json", s->canonical, &lock_fd);
-    if (!rc) rc = reb__chunk_dir_scan(cfg->out_dir, "eval", ".csv", 0, n_chunks, cfg->resume, &finished);
-    if (!rc && finished && !cfg->resume)
-        rc = reb__error(REB_EINVAL, "'%s' already holds %zu chunk file(s): use --resume", cfg->out_dir, finished);
-    if (!rc) rc = reb__chunk_dir_todo(cfg->out_dir, "eval", ".csv", 0, n_chunks, total, M, todo, &n_todo, &before);
+    rc = reb__chunk_dir_open(cfg->out_dir, s->canonical, "eval", ".csv", 0, n_chunks, total, M, cfg->resume, todo,
+                             &n_todo, &before, &lock_fd);
     if (n_done_before) *n_done_before = before;
     if (!rc) {
         eval_ctx x = {s, cfg->out_dir};
