@@ -79,6 +79,11 @@ int cli_lib_error(const char *cmd, const char *what, int code);
 int cli_read_signal(const char *cmd, const char *what, const char *path, const reb_read_options *o, int channel_given,
                     reb_signal *out);
 
+/* Times from a CSV with a t_s column (marker or impact times: impacts.csv, markers.csv) into *t
+ * (malloc'ed, *m of them). 1 if the file is no table with such a column (an array file then: the
+ * caller reads it as a signal), 0, or -1 after printing one line for cmd. */
+int cli_read_times(const char *cmd, const char *path, double **t, size_t *m);
+
 /* The warnings of a pulse selection (REB_PULSE_WARN_*, pulse.h) as sentences, one per flag set, into
  * text[k] (at most CLI_PULSE_WARNINGS_MAX); fs_hz: the recording's rate. Returns how many. */
 #define CLI_PULSE_WARNINGS_MAX 2

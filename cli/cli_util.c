@@ -504,3 +504,24 @@ void cli_progress_cb(void *user, size_t done, size_t total)
     }
     fflush(stderr);
 }
+
+int cli_read_times(const char *cmd, const char *path, double **t, size_t *m)
+{
+    reb_table tb;
+    if (reb_table_read(&tb, path) != REB_OK) return 1;
+    int c = reb_table_column(&tb, "t_s");
+    if (c < 0) {
+        reb_table_free(&tb);
+        return 1;
+    }
+    *t = malloc((tb.n_rows ? tb.n_rows : 1) * sizeof **t);
+    if (!*t) {
+        reb_table_free(&tb);
+        cli_error(cmd, "out of memory");
+        return -1;
+    }
+    for (size_t r = 0; r < tb.n_rows; r++) (*t)[r] = tb.data[r * tb.n_cols + (size_t)c];
+    *m = tb.n_rows;
+    reb_table_free(&tb);
+    return 0;
+}

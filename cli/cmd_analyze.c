@@ -227,29 +227,6 @@ static int read_same(const char *path, const char *what, size_t n, double fs_hz,
     return 0;
 }
 
-/* Times from a CSV with a t_s column into *t (malloc'ed); 1 if the file has no such column, -1 on
- * error (printed). */
-static int read_times(const char *path, double **t, size_t *m)
-{
-    reb_table tb;
-    if (reb_table_read(&tb, path) != REB_OK) return 1;
-    int c = reb_table_column(&tb, "t_s");
-    if (c < 0) {
-        reb_table_free(&tb);
-        return 1;
-    }
-    *t = malloc((tb.n_rows ? tb.n_rows : 1) * sizeof **t);
-    if (!*t) {
-        reb_table_free(&tb);
-        cli_error(CMD, "out of memory");
-        return -1;
-    }
-    for (size_t r = 0; r < tb.n_rows; r++) (*t)[r] = tb.data[r * tb.n_cols + (size_t)c];
-    *m = tb.n_rows;
-    reb_table_free(&tb);
-    return 0;
-}
-
 static int parse_choice(const char *opt, const char *v, const char *const *names, int n, int *out)
 {
     for (int i = 0; i < n; i++)
@@ -758,7 +735,7 @@ int analyze_run(args *a)
     }
     const char *mk_path = a->markers ? a->markers : (a->from_folder && !a->tacho && !a->vibration ? a->mk_path : NULL);
     if (mk_path) {
-        int r = read_times(mk_path, &mtimes, &n_mtimes);
+        int r = cli_read_times(CMD, mk_path, &mtimes, &n_mtimes);
         if (r < 0) goto done;
         if (r > 0 && read_same(mk_path, a->markers ? "--markers" : "marker file", n, fs, &mkarr) != 0) goto done;
         in.marker_times_s = mtimes;
@@ -786,7 +763,7 @@ int analyze_run(args *a)
     }
     const char *imp_path = a->impacts ? a->impacts : (a->from_folder ? a->imp_path : NULL);
     if (imp_path) {
-        int r = read_times(imp_path, &imp, &n_imp);
+        int r = cli_read_times(CMD, imp_path, &imp, &n_imp);
         if (r != 0 && a->impacts) {
             cli_error(CMD, "--impacts %s: no readable t_s column", imp_path);
             goto done;

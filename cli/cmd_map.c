@@ -239,27 +239,6 @@ typedef struct {
     int tacholess;
 } speed_info;
 
-/* Marker times from a CSV with a t_s column: 1 = no such column (an array file then), 0, -1. */
-static int read_marker_times(const char *path, double **t, size_t *m)
-{
-    reb_table tb;
-    if (reb_table_read(&tb, path) != REB_OK) return 1;
-    int c = reb_table_column(&tb, "t_s");
-    if (c < 0) {
-        reb_table_free(&tb);
-        return 1;
-    }
-    if (!(*t = malloc((tb.n_rows ? tb.n_rows : 1) * sizeof **t))) {
-        reb_table_free(&tb);
-        cli_error(CMD, "out of memory");
-        return -1;
-    }
-    for (size_t r = 0; r < tb.n_rows; r++) (*t)[r] = tb.data[r * tb.n_cols + (size_t)c];
-    *m = tb.n_rows;
-    reb_table_free(&tb);
-    return 0;
-}
-
 static int get_speed(args *a, speed_info *sp)
 {
     cli_runup_signal *s = &a->s;
@@ -277,7 +256,7 @@ static int get_speed(args *a, speed_info *sp)
                 cli_error(CMD, "--markers: give --marker-order (or --order) to say what one marker cycle is");
                 return -1;
             }
-            int r = read_marker_times(a->markers, &sp->t, &sp->m);
+            int r = cli_read_times(CMD, a->markers, &sp->t, &sp->m);
             if (r < 0) return -1;
             if (r > 0) {
                 if (cli_runup_read_same(CMD, s, a->markers, "marker file", &arr) != 0) return -1;
