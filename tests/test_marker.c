@@ -13,6 +13,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "analysis/analysis_internal.h"
 #include "rebsim/error.h"
 #include "rebsim/marker.h"
 #include "rebsim/speed.h"
@@ -259,6 +260,183 @@ static void test_invalid(void **state)
     assert_true(strlen(reb_last_error()) > 0);
 }
 
+/* ---- the threaded variants of the pipeline (analysis_internal.h): the public results, bit for bit ---- */
+
+/* reb__markers_reconstruct_mt at 1, 2 and 3 threads against reb_markers_reconstruct (markers and
+ * wave), for the configuration cfg on speed v[n]; returns the marker count. */
+static size_t check_recon_mt(const reb_recon_config *cfg, const double *v, size_t n)
+{
+    const size_t nb = reb__nblocks(n);
+    double *ref = test_calloc_d(n), *wave_ref = test_calloc_d(n), *wave = test_calloc_d(n);
+    double *phi0 = test_calloc_d(nb + 1), sum = 0.0, sum_ref = 0.0;
+    size_t m_ref = 0;
+    assert_int_equal(reb_markers_reconstruct(cfg, v, n, wave_ref, ref, n, &m_ref), REB_OK);
+    for (size_t i = 0; i < n; i++) sum_ref += v[i];
+    assert_int_equal(reb__speed_scan(v, n, cfg, 1, phi0, &sum), REB_OK);
+    assert_true(sum == sum_ref); /* the plain sum from sample 0 on */
+    for (unsigned th = 1; th <= 3; th++) {
+        for (int with_wave = 0; with_wave < 2; with_wave++) {
+            double *t = NULL;
+            size_t m = 0;
+            memset(wave, 0, n * sizeof *wave);
+            assert_int_equal(reb__markers_reconstruct_mt(cfg, v, n, phi0, with_wave ? wave : NULL, th, &t, &m), REB_OK);
+            if (m != m_ref) fail_msg("%u threads, wave %d: %zu markers, one pass %zu", th, with_wave, m, m_ref);
+            assert_memory_equal(t, ref, m * sizeof *t);
+            if (with_wave) assert_memory_equal(wave, wave_ref, n * sizeof *wave);
+            free(t);
+        }
+    }
+    free(ref);
+    free(wave_ref);
+    free(wave);
+    free(phi0);
+    return m_ref;
+}
+
+/* The paper's profile over 10.5 s (4 blocks and a part) at shaft and bearing rate, each refinement,
+ * a phase; the two configurations scanned side by side give the cycle counts of each alone. */
+static void test_reconstruct_threads(void **state)
+{
+    (void)state;
+    const size_t n = 262500;
+    double *v = test_calloc_d(n);
+    reb_speed_config sc = reb_speed_config_default();
+    reb_speed *sp = NULL;
+    assert_int_equal(reb_speed_create(&sp, &sc, 10.5), REB_OK);
+    reb_speed_sample(sp, 0.0, FS, v, n);
+    reb_speed_destroy(sp);
+    const reb_refine refs[3] = {REB_REFINE_NONE, REB_REFINE_LINEAR, REB_REFINE_EXACT};
+    for (int k = 0; k < 3; k++) {
+        reb_recon_config c = reb_recon_config_default(FS, k == 1 ? 1.0 : 4.88);
+        c.refine = refs[k];
+        c.phase = k == 2 ? 0.3 : 0.0;
+        size_t m = check_recon_mt(&c, v, n);
+        assert_true(m > (k == 1 ? 170u : 840u)); /* 175 revolutions, 854 bearing cycles */
+    }
+    const size_t nb = reb__nblocks(n);
+    reb_recon_config two[2] = {reb_recon_config_default(FS, 1.0), reb_recon_config_default(FS, 4.88)};
+    double *both = test_calloc_d(2 * (nb + 1)), *one = test_calloc_d(nb + 1), sum;
+    assert_int_equal(reb__speed_scan(v, n, two, 2, both, &sum), REB_OK);
+    for (int k = 0; k < 2; k++) {
+        assert_int_equal(reb__speed_scan(v, n, &two[k], 1, one, &sum), REB_OK);
+        assert_memory_equal(both + (size_t)k * (nb + 1), one, (nb + 1) * sizeof *one);
+    }
+    free(both);
+    free(one);
+    free(v);
+}
+
+/* Crossings exactly on the first sample of blocks 1 .. 4: fs = 65536 Hz (= REB__FBLK per second),
+ * 1 Hz, phase 1 - 2^-17, so the cycle count (exact in binary) is -2^-17 at the last sample of each
+ * block and +2^-17 at the first one of the next: the previous sine comes from the entering count. */
+static void test_reconstruct_block_edge(void **state)
+{
+    (void)state;
+    const double fs = (double)REB__FBLK;
+    const size_t n = 4 * REB__FBLK + 100;
+    double *v = test_calloc_d(n);
+    for (size_t i = 0; i < n; i++) v[i] = 1.0;
+    const reb_refine refs[3] = {REB_REFINE_NONE, REB_REFINE_LINEAR, REB_REFINE_EXACT};
+    for (int k = 0; k < 3; k++) {
+        reb_recon_config c = reb_recon_config_default(fs, 1.0);
+        c.refine = refs[k];
+        c.phase = 1.0 - ldexp(1.0, -17);
+        assert_int_equal(check_recon_mt(&c, v, n), 4);
+        double t[4];
+        size_t m = 0;
+        assert_int_equal(reb_markers_reconstruct(&c, v, n, NULL, t, 4, &m), REB_OK);
+        for (size_t j = 0; j < 4; j++) {
+            const double edge = (double)((j + 1) * REB__FBLK) / fs; /* sample j0 of block j + 1 */
+            if (k == 0) assert_true(t[j] == edge);                  /* no refinement: that sample */
+            else assert_true(fabs(t[j] - (edge - 0.5 / fs)) < 1e-9 / fs); /* the exact crossing half a sample earlier */
+        }
+    }
+    free(v);
+}
+
+/* A speed so high that the room estimate is not trusted (count first, then fill), and a speed
+ * with a stop: the same markers as the one-pass scan. */
+static void test_reconstruct_threads_extremes(void **state)
+{
+    (void)state;
+    const size_t n = 3 * REB__FBLK + 7;
+    double *v = test_calloc_d(n);
+    for (size_t i = 0; i < n; i++) v[i] = 2.5e12 + 1e9 * sin(1e-3 * (double)i);
+    reb_recon_config c = reb_recon_config_default(1000.0, 1.0);
+    assert_true(check_recon_mt(&c, v, n) > n / 8);
+    for (size_t i = 0; i < n; i++) v[i] = i > 70000 && i < 140000 ? 0.0 : 37.3;
+    c = reb_recon_config_default(FS, 4.88);
+    assert_true(check_recon_mt(&c, v, n) > 900); /* 5.06 s running at 182 cycles/s */
+    free(v);
+}
+
+/* Pre-generated markers and the comparison with the truth at 1..3 threads: the public results. */
+static void test_array_compare_threads(void **state)
+{
+    (void)state;
+    const size_t n = 5 * REB__FBLK + 1234;
+    double *v = test_calloc_d(n), *mk = test_calloc_d(n), *t_ref = test_calloc_d(n);
+    reb_speed_config sc = reb_speed_config_default();
+    reb_speed *sp = NULL;
+    assert_int_equal(reb_speed_create(&sp, &sc, (double)n / FS), REB_OK);
+    reb_speed_sample(sp, 0.0, FS, v, n);
+    reb_speed_destroy(sp);
+    reb_recon_config c = reb_recon_config_default(FS, 4.88);
+    size_t m_ref = 0, k_max = 0;
+    assert_int_equal(reb_markers_reconstruct(&c, v, n, NULL, t_ref, n, &m_ref), REB_OK);
+    for (size_t k = 0; k < m_ref; k++) {
+        size_t i = (size_t)floor(t_ref[k] * FS);
+        mk[i] = 1.0;
+        k_max = i > k_max ? i : k_max;
+    }
+    double *t_arr = test_calloc_d(n);
+    size_t m_arr = 0;
+    assert_int_equal(reb_markers_from_array(mk, n, FS, t_arr, n, &m_arr), REB_OK);
+    assert_int_equal(m_arr, m_ref);
+    /* the truth is slightly off the markers' speed: the errors are not zero */
+    double *truth = test_calloc_d(n);
+    for (size_t i = 0; i < n; i++) truth[i] = v[i] + 0.01 * sin(0.013 * (double)i);
+    reb_marker_compare want, got;
+    assert_int_equal(reb_markers_compare(t_ref, m_ref, 4.88, truth, n, FS, t_arr, m_arr, &want), REB_OK);
+    assert_true(want.n_speed > n - 2 * (size_t)(FS / (4.88 * 10.0)) && want.speed_rms_hz > 1e-3);
+    for (unsigned th = 1; th <= 3; th++) {
+        double *t = NULL;
+        size_t m = 0;
+        assert_int_equal(reb__markers_from_array_mt(mk, n, FS, th, &t, &m), REB_OK);
+        assert_int_equal(m, m_arr);
+        assert_memory_equal(t, t_arr, m * sizeof *t);
+        free(t);
+        assert_int_equal(reb__markers_compare_mt(t_ref, m_ref, 4.88, truth, n, FS, t_arr, m_arr, th, &got), REB_OK);
+        assert_memory_equal(&got, &want, sizeof got);
+    }
+    /* errors name the sample by its index in the whole record, at any thread count */
+    truth[3 * REB__FBLK + 5] = NAN;
+    mk[2 * REB__FBLK + 9] = INFINITY;
+    char msg[2][256];
+    for (unsigned th = 1; th <= 2; th++) {
+        double *t = NULL;
+        size_t m = 0;
+        reb_clear_error();
+        assert_int_equal(reb__markers_compare_mt(t_ref, m_ref, 4.88, truth, n, FS, NULL, 0, th, &got), REB_EINVAL);
+        assert_non_null(strstr(reb_last_error(), "true speed sample 196613 is NaN"));
+        assert_int_equal(reb__markers_from_array_mt(mk, n, FS, th, &t, &m), REB_EINVAL);
+        assert_null(t);
+        snprintf(msg[th - 1], sizeof msg[0], "%s", reb_last_error());
+        assert_non_null(strstr(msg[th - 1], "marker array sample 131081 is infinite"));
+    }
+    v[4 * REB__FBLK + 3] = -1.0;
+    double *phi0 = test_calloc_d(reb__nblocks(n) + 1), sum;
+    reb_clear_error();
+    assert_int_equal(reb__speed_scan(v, n, &c, 1, phi0, &sum), REB_EINVAL);
+    assert_non_null(strstr(reb_last_error(), "speed sample 262147 is -1"));
+    free(phi0);
+    free(v);
+    free(mk);
+    free(t_ref);
+    free(t_arr);
+    free(truth);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -269,6 +447,10 @@ int main(void)
         cmocka_unit_test(test_marker_speed),
         cmocka_unit_test(test_tacho),
         cmocka_unit_test(test_invalid),
+        cmocka_unit_test(test_reconstruct_threads),
+        cmocka_unit_test(test_reconstruct_block_edge),
+        cmocka_unit_test(test_reconstruct_threads_extremes),
+        cmocka_unit_test(test_array_compare_threads),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

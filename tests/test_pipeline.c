@@ -331,6 +331,18 @@ static void test_threads_and_float(void **state)
     cfg.threads = 2;
     reb_pipeline *p2 = run_ok(&cfg, &in);
     assert_same_tables(p1, p2);
+    /* the marker stage (blocks on both threads): every report number bit for bit, not only as printed */
+    const reb_pipeline_report *R1 = reb_pipeline_report_get(p1), *R2 = reb_pipeline_report_get(p2);
+    assert_true(R1->mean_shaft_hz == R2->mean_shaft_hz);
+    assert_int_equal(R1->n_sets, 3);
+    for (size_t k = 0; k < R1->n_sets; k++) {
+        const reb_pipeline_set *a = &R1->sets[k], *b = &R2->sets[k];
+        assert_int_equal(a->markers, b->markers);
+        assert_true(a->has_speed_error && b->has_speed_error);
+        assert_true(a->speed_rms_error_hz == b->speed_rms_error_hz && a->speed_max_error_hz == b->speed_max_error_hz);
+        assert_true(a->timing_mean_error_s == b->timing_mean_error_s && a->timing_rms_error_s == b->timing_rms_error_s);
+        assert_int_equal(a->timing_compared, b->timing_compared);
+    }
     float *xf = malloc(g.n * sizeof *xf);
     assert_non_null(xf);
     for (size_t i = 0; i < g.n; i++) xf[i] = (float)g.x[i];

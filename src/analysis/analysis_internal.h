@@ -8,12 +8,15 @@
 
 #include "analysis/rfft_internal.h"
 #include "rebsim/envelope.h"
+#include "rebsim/marker.h"
 #include "rebsim/order.h"
 
 #define REB__PI 3.14159265358979323846
 
 /* REB_OK when every x[i] is finite, else REB_EINVAL with "<what> sample <i> is NaN/infinite". */
 int reb__check_finite(const double *x, size_t n, const char *what);
+/* The same for x[j0 .. j1 - 1], naming the sample by its index in x. */
+int reb__check_finite_range(const double *x, size_t j0, size_t j1, const char *what);
 
 /* REB_OK when t[0] < t[1] < ... (and all finite), else REB_EINVAL naming the first bad index. */
 int reb__check_increasing(const double *t, size_t n, const char *what);
@@ -37,6 +40,8 @@ typedef struct {
 
 /* Record block of the checkpoints, and the record length from which a pass runs on two threads. */
 #define REB__FBLK ((size_t)65536)
+/* Blocks of REB__FBLK samples in a record of n (the last one shorter). */
+static inline size_t reb__nblocks(size_t n) { return (n + REB__FBLK - 1) / REB__FBLK; }
 #define REB__FPIPE_MIN ((size_t)1 << 17)
 
 /* Checkpoints of one filtfilt over a record of n samples: blocks of blk samples (the last one
@@ -104,6 +109,39 @@ reb__rfft *reb__envchain_rfft(reb__envchain *e);
  * envelope overflow), or the codes of src->fill and of the hooks. */
 int reb__envchain_run(reb__envchain *e, const reb__source *src, double *buf, double *amp, unsigned threads,
                       const reb__env_hooks *hooks);
+
+/* ---- phase markers on several threads (marker.c) ----
+ * The record is cut into blocks of REB__FBLK samples; each block's work depends only on its samples
+ * and on values carried into it, and partial sums are added in block order: the same bits at any
+ * thread count, and those of the public one-thread functions of marker.h. */
+
+/* reb_markers_from_array's markers in *t_s (malloc'ed, *n_out of them; NULL on error). Codes as
+ * reb_markers_from_array, REB_ENOMEM. */
+int reb__markers_from_array_mt(const double *marker, size_t n, double fs_hz, unsigned threads, double **t_s,
+                               size_t *n_out);
+
+/* One serial pass over speed_hz[n] for the reconstructions of cfg[n_cfg] (n_cfg <= 2, e.g. shaft and
+ * bearing rate): the configurations and the speed checked (finite, >= 0: REB_EINVAL naming the
+ * first bad sample, as reb_markers_reconstruct), *sum_hz = the sum of the speed from sample 0 on,
+ * and phi0[k * (nb + 1) + b] = the cycle count of cfg[k] entering block b (b < nb = ceil(n /
+ * REB__FBLK)), phi0[k * (nb + 1) + nb] the last one: the recurrence of reb_markers_reconstruct, so
+ * that the blocks can then be scanned independently. Only this add chain is serial. */
+int reb__speed_scan(const double *speed_hz, size_t n, const reb_recon_config *cfg, size_t n_cfg, double *phi0,
+                    double *sum_hz);
+
+/* reb_markers_reconstruct's markers (bit for bit) in *t_s (malloc'ed, *n_out; NULL on error), from
+ * a speed checked by reb__speed_scan and the cycle counts phi0[nb + 1] it gave for cfg; wave[n] may
+ * be NULL. The zero-crossing scan runs block by block, each from the exact cycle count entering it
+ * (a crossing belongs to the block of the sample where s becomes >= 0, its predecessor's sine taken
+ * from the entering count), the blocks' markers concatenated in order. Codes as
+ * reb_markers_reconstruct (REB_ENODATA: none), REB_ENOMEM. */
+int reb__markers_reconstruct_mt(const reb_recon_config *cfg, const double *speed_hz, size_t n, const double *phi0,
+                                double *wave, unsigned threads, double **t_s, size_t *n_out);
+
+/* reb_markers_compare on up to `threads` threads (the speed errors block by block; the same
+ * results). Allocates a block table when threads > 1; codes as reb_markers_compare, REB_ENOMEM. */
+int reb__markers_compare_mt(const double *t_s, size_t m, double order, const double *true_hz, size_t n,
+                            double fs_hz, const double *ref_s, size_t n_ref, unsigned threads, reb_marker_compare *out);
 
 /* ---- cepstral pre-whitening (prewhiten.c) ---- */
 

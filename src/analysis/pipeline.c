@@ -517,20 +517,8 @@ static int reb__markers_by(reb__marker_fn fn, void *ctx, double **t, size_t *m)
 
 typedef struct {
     const reb_pipeline_input *in;
-    double fs_hz;
     reb_tacho_config tc;
-    reb_recon_config rc;
-    double *wave;
-    const double *speed;     /* the speed array reconstructed from: input.speed_hz, or the tacholess one */
-    const char *speed_field; /* its name in messages */
 } reb__mk_ctx;
-
-static int reb__mk_array(void *ctx, double *t, size_t cap, size_t *n)
-{
-    const reb__mk_ctx *c = ctx;
-    int rc = reb_markers_from_array(c->in->marker_array, c->in->n, c->fs_hz, t, cap, n);
-    return rc ? reb__error_context(rc, "input.marker_array: ") : REB_OK;
-}
 
 static int reb__mk_tacho(void *ctx, double *t, size_t cap, size_t *n)
 {
@@ -539,26 +527,40 @@ static int reb__mk_tacho(void *ctx, double *t, size_t cap, size_t *n)
     return rc && rc != REB_ERANGE ? reb__error_context(rc, "input.tacho: ") : rc;
 }
 
-static int reb__mk_recon(void *ctx, double *t, size_t cap, size_t *n)
+/* A speed array checked, its sum and the cycle counts entering each block (*phi0 malloc'ed, for
+ * order 1 and, when it is a number, the fault order: reb__speed_scan). */
+static int reb__mk_speed(const reb_pipeline *p, const double *v, size_t n, const double orders[2], const char *field,
+                         double **phi0, double *sum_hz)
 {
-    const reb__mk_ctx *c = ctx;
-    int rc = reb_markers_reconstruct(&c->rc, c->speed, c->in->n, t ? c->wave : NULL, t, cap, n);
-    return rc && rc != REB_ERANGE ? reb__error_context(rc, "%s: ", c->speed_field) : rc;
+    const size_t nb1 = reb__nblocks(n) + 1;
+    const reb_recon_config cfg[2] = {reb_recon_config_default(p->cfg.fs_hz, orders[0]),
+                                     reb_recon_config_default(p->cfg.fs_hz, isnan(orders[1]) ? 1.0 : orders[1])};
+    if (!(*phi0 = reb__malloc_array(2 * nb1, sizeof **phi0))) return REB_ENOMEM;
+    int rc = reb__speed_scan(v, n, cfg, isnan(orders[1]) ? 1 : 2, *phi0, sum_hz);
+    return rc ? reb__error_context(rc, "%s: ", field) : REB_OK;
 }
 
-/* Reconstructed markers in one pass: room for order x the integrated speed (an upper bound of the
- * crossings: the trapezoid sum is at most sum(speed) / fs), counted first only if that fails. */
-static int reb__mk_recon_once(reb__mk_ctx *c, double speed_sum, double **t, size_t *m)
+/* Markers reconstructed from v (Formula 3 or 4) into set k, with the marker sinusoid as a table
+ * when wave_group is not NULL and the arrays ask for it. */
+static int reb__mk_recon(reb_pipeline *p, int k, const double *v, size_t n, const double *phi0, double order,
+                         const char *field, const char *wave_group, int formula)
 {
-    double bound = c->rc.order * speed_sum / c->fs_hz + 2.0;
-    if (!(bound < 1e9)) return reb__markers_by(reb__mk_recon, c, t, m);
-    size_t cap = (size_t)bound;
-    if (!(*t = reb__malloc_array(cap, sizeof **t))) return REB_ENOMEM;
-    int rc = reb__mk_recon(c, *t, cap, m);
-    if (rc != REB_ERANGE) return rc;
-    free(*t);
-    *t = NULL;
-    return reb__markers_by(reb__mk_recon, c, t, m);
+    const reb_recon_config rc_cfg = reb_recon_config_default(p->cfg.fs_hz, order);
+    double *wave = NULL;
+    if (wave_group && (p->cfg.arrays & REB_PIPELINE_MARKER_WAVE) && !(wave = reb__big_malloc_array(n, sizeof *wave)))
+        return REB_ENOMEM;
+    int rc = reb__markers_reconstruct_mt(&rc_cfg, v, n, phi0, wave, p->threads, &p->mk[k], &p->mk_n[k]);
+    if (rc) rc = reb__error_context(rc, "%s: ", field);
+    if (rc == REB_OK && wave) {
+        char desc[96];
+        snprintf(desc, sizeof desc, "sin(2 pi %g theta(t)): the marker sinusoid (Formula %d)", order, formula);
+        rc = reb__table1(p, wave_group, "marker_wave", desc, n, "t_s", "s", NULL, 1.0 / p->cfg.fs_hz, "value", "1", wave);
+    }
+    free(wave);
+    if (rc) return rc;
+    p->mk_order[k] = order;
+    p->mk_have[k] = 1;
+    return REB_OK;
 }
 
 /* Markers of a constant speed f: order theta = k at t = k / (order f), 0 < t <= (n - 1) / fs. */
@@ -636,8 +638,7 @@ static int reb__step_markers(reb_pipeline *p, const reb_pipeline_input *in)
 {
     const double fs = p->cfg.fs_hz, order = p->rep.fault_order;
     reb_pipeline_report *R = &p->rep;
-    reb__mk_ctx c = {in, fs, reb_tacho_config_default(fs), reb_recon_config_default(fs, 1.0), NULL, in->speed_hz,
-                     "input.speed_hz"};
+    reb__mk_ctx c = {in, reb_tacho_config_default(fs)};
     int rc;
     if (in->marker_times_s || in->marker_array) {
         double mo = !isnan(in->marker_order) ? in->marker_order : order;
@@ -649,8 +650,9 @@ static int reb__step_markers(reb_pipeline *p, const reb_pipeline_input *in)
             memcpy(p->mk[0], in->marker_times_s, in->n_marker_times * sizeof *p->mk[0]);
             p->mk_n[0] = in->n_marker_times;
             if ((rc = reb__check_increasing(p->mk[0], p->mk_n[0], "pre-generated marker"))) return rc;
-        } else if ((rc = reb__markers_by(reb__mk_array, &c, &p->mk[0], &p->mk_n[0]))) {
-            return rc;
+        } else if ((rc = reb__markers_from_array_mt(in->marker_array, in->n, fs, p->threads, &p->mk[0],
+                                                    &p->mk_n[0]))) {
+            return reb__error_context(rc, "input.marker_array: ");
         }
         p->mk_order[0] = mo;
         p->mk_have[0] = 1;
@@ -670,61 +672,41 @@ static int reb__step_markers(reb_pipeline *p, const reb_pipeline_input *in)
         p->mk_have[1] = 1;
     }
     /* The speed from the vibration (tacholess.h), its tables and its error. */
-    double *tl_speed = NULL;
+    double *tl_speed = NULL, *phi0 = NULL;
     if (in->tacholess && (rc = reb__step_tacholess(p, in, &tl_speed))) return rc;
 
-    /* Formula 3 (order 1) and Formula 4 (the fault order), from a speed array or a constant speed. */
+    /* Formula 3 (order 1) and Formula 4 (the fault order), from a speed array or a constant speed;
+     * the same two from the speed from the vibration. */
     const double orders[2] = {1.0, order};
-    double speed_sum = 0.0;
-    if (in->speed_hz)
-        for (size_t i = 0; i < in->n; i++) speed_sum += in->speed_hz[i];
-    for (int s = 0; s < 2 && (in->speed_hz || !isnan(in->rpm)); s++) {
+    const size_t nb1 = reb__nblocks(in->n) + 1;
+    double speed_sum = 0.0, tl_sum = 0.0;
+    rc = REB_OK;
+    if (in->speed_hz) rc = reb__mk_speed(p, in->speed_hz, in->n, orders, "input.speed_hz", &phi0, &speed_sum);
+    for (int s = 0; rc == REB_OK && s < 2 && (in->speed_hz || !isnan(in->rpm)); s++) {
         if (isnan(orders[s])) {
             reb__note(p, "bearing-rate markers (Formula 4) skipped: no fault order");
-            continue;
+        } else if (in->speed_hz) {
+            rc = reb__mk_recon(p, 2 + s, in->speed_hz, in->n, phi0 + (size_t)s * nb1, orders[s], "input.speed_hz",
+                               s ? "marker_sets/bearing" : "marker_sets/shaft", s ? 4 : 3);
+        } else if ((rc = reb__mk_constant(in->rpm / 60.0, orders[s], in->n, fs, &p->mk[2 + s], &p->mk_n[2 + s])) ==
+                   REB_OK) {
+            p->mk_order[2 + s] = orders[s];
+            p->mk_have[2 + s] = 1;
         }
-        if (in->speed_hz) {
-            c.rc = reb_recon_config_default(fs, orders[s]);
-            c.wave = NULL;
-            if ((p->cfg.arrays & REB_PIPELINE_MARKER_WAVE) && !(c.wave = reb__big_malloc_array(in->n, sizeof *c.wave)))
-                return REB_ENOMEM;
-            rc = reb__mk_recon_once(&c, speed_sum, &p->mk[2 + s], &p->mk_n[2 + s]);
-            if (rc == REB_OK && c.wave) {
-                char desc[96];
-                snprintf(desc, sizeof desc, "sin(2 pi %g theta(t)): the marker sinusoid (Formula %d)", orders[s],
-                         s ? 4 : 3);
-                rc = reb__table1(p, s ? "marker_sets/bearing" : "marker_sets/shaft", "marker_wave", desc, in->n, "t_s",
-                                 "s", NULL, 1.0 / fs, "value", "1", c.wave);
-            }
-            free(c.wave);
-            if (rc) return rc;
-        } else if ((rc = reb__mk_constant(in->rpm / 60.0, orders[s], in->n, fs, &p->mk[2 + s], &p->mk_n[2 + s]))) {
-            return rc;
-        }
-        p->mk_order[2 + s] = orders[s];
-        p->mk_have[2 + s] = 1;
     }
-
-    /* The same two from the speed from the vibration. */
-    double tl_sum = 0.0;
-    for (size_t i = 0; tl_speed && i < in->n; i++) tl_sum += tl_speed[i];
-    for (int s = 0; s < 2 && tl_speed; s++) {
-        if (isnan(orders[s])) {
+    free(phi0);
+    phi0 = NULL;
+    if (rc == REB_OK && tl_speed) rc = reb__mk_speed(p, tl_speed, in->n, orders, "tacholess speed", &phi0, &tl_sum);
+    for (int s = 0; rc == REB_OK && s < 2 && tl_speed; s++) {
+        if (isnan(orders[s]))
             reb__note(p, "bearing-rate markers from the vibration's speed skipped: no fault order");
-            continue;
-        }
-        c.rc = reb_recon_config_default(fs, orders[s]);
-        c.wave = NULL;
-        c.speed = tl_speed;
-        c.speed_field = "tacholess speed";
-        if ((rc = reb__mk_recon_once(&c, tl_sum, &p->mk[4 + s], &p->mk_n[4 + s]))) {
-            free(tl_speed);
-            return rc;
-        }
-        p->mk_order[4 + s] = orders[s];
-        p->mk_have[4 + s] = 1;
+        else
+            rc = reb__mk_recon(p, 4 + s, tl_speed, in->n, phi0 + (size_t)s * nb1, orders[s], "tacholess speed", NULL,
+                               s ? 4 : 3);
     }
+    free(phi0);
     free(tl_speed);
+    if (rc) return rc;
 
     /* The mean shaft speed: the speed array, the constant speed, the speed from the vibration, else
      * the markers. */
@@ -776,8 +758,8 @@ static int reb__step_markers(reb_pipeline *p, const reb_pipeline_input *in)
         if (in->true_speed_hz) {
             reb_marker_compare cmp;
             int same = !isnan(order) && fabs(mo - order) < 1e-9 * order;
-            if ((rc = reb_markers_compare(t, m, mo, in->true_speed_hz, in->n, fs, same ? in->impact_times_s : NULL,
-                                          same ? in->n_impacts : 0, &cmp)))
+            if ((rc = reb__markers_compare_mt(t, m, mo, in->true_speed_hz, in->n, fs, same ? in->impact_times_s : NULL,
+                                              same ? in->n_impacts : 0, p->threads, &cmp)))
                 return reb__error_context(rc, "%s markers: ", S->label);
             S->has_speed_error = 1;
             S->speed_rms_error_hz = cmp.speed_rms_hz;

@@ -34,9 +34,11 @@ struct reb_welch {
     double *conv;   /* [segment] a float32 segment as doubles */
 };
 
-int reb__check_finite(const double *x, size_t n, const char *what)
+int reb__check_finite(const double *x, size_t n, const char *what) { return reb__check_finite_range(x, 0, n, what); }
+
+int reb__check_finite_range(const double *x, size_t j0, size_t j1, const char *what)
 {
-    for (size_t i = 0; i < n; i++) {
+    for (size_t i = j0; i < j1; i++) {
         if (!isfinite(x[i]))
             return reb__error(REB_EINVAL, "%s sample %zu is %s", what, i,
                               isnan(x[i]) ? "NaN" : "infinite");
