@@ -304,6 +304,85 @@ static void test_edge_at_impact(void **state)
     free(amp2);
 }
 
+/* Every block of a filtfilt run recomputed alone from its input x and the checkpoints equals what
+ * the run wrote (y); u: scratch of REB__FBLK. */
+static void assert_blocks_recomputed(const reb_filter *f, const reb__ckpt *ck, const double *x, const double *y,
+                                     size_t n, double *u)
+{
+    for (size_t b = 0; b * REB__FBLK < n; b++) {
+        size_t j0 = b * REB__FBLK, len = j0 + REB__FBLK < n ? REB__FBLK : n - j0;
+        memcpy(u, x + j0, len * sizeof *u);
+        reb__filtfilt_block(f, ck, b, u, len);
+        assert_memory_equal(u, y + j0, len * sizeof *u);
+    }
+}
+
+/* Segmented passes (envelope.c): a record of 2^19 samples or more runs in segments of 2^18 with
+ * warmed-up states. Against the same filter run as one recursion: equal to rounding, i.e. apart by
+ * at most twice what a change of the input by one ulp per sample does to the one recursion (the
+ * recursions carry rounding: poles near 1 amplify it; a too short warm-up would show as a step at
+ * each segment start, orders of magnitude above that); the same bits at 1 and 2
+ * threads; and every block recomputed from the checkpoints equals the run. A record with a strong
+ * slow component (the high-pass removes 1000 times its output), high-pass and low-pass, orders 4
+ * and 3, odd and even extensions, a low-pass cut-off of 40 Hz at 25 kHz (a long warm-up). */
+static void test_filtfilt_segments(void **state)
+{
+    (void)state;
+    const size_t n = 5 * ((size_t)1 << 18) + 54321, nb = (n + REB__FBLK - 1) / REB__FBLK;
+    double *x = test_calloc_d(n), *y1 = test_calloc_d(n), *y2 = test_calloc_d(n), *y3 = test_calloc_d(n),
+           *u = test_calloc_d(REB__FBLK);
+    for (size_t i = 0; i < n; i++)
+        x[i] = 1000.0 * sin(0.00123 * (double)i) + sin(1.3 * (double)i) + 0.3 * cos(2.7 * (double)i) +
+               0.01 * (double)(i % 11);
+    reb__fstate *fw = calloc(nb, sizeof *fw), *bw = calloc(nb, sizeof *bw);
+    assert_non_null(fw);
+    assert_non_null(bw);
+    reb__ckpt ck = {REB__FBLK, fw, bw};
+    const struct {
+        reb_filter_kind kind;
+        int order;
+        double fc;
+        int even;
+    } cases[5] = {{REB_FILTER_HIGHPASS, 4, 2000.0, 0}, {REB_FILTER_LOWPASS, 4, 500.0, 1}, {REB_FILTER_HIGHPASS, 3, 2000.0, 0},
+                  {REB_FILTER_LOWPASS, 3, 500.0, 0}, {REB_FILTER_LOWPASS, 4, 40.0, 1}};
+    for (int c = 0; c < 5; c++) {
+        reb_filter *f = NULL;
+        assert_int_equal(reb_filter_create(&f, cases[c].kind, cases[c].order, cases[c].fc, 25000.0, n), REB_OK);
+        if (cases[c].even) reb__filter_set_even(f);
+        reb__filter_set_segments(f, 0);
+        assert_int_equal(reb__filtfilt_run(f, x, y1, n, 2, NULL), REB_OK);
+        reb__filter_set_segments(f, 1);
+        assert_int_equal(reb__filtfilt_run(f, x, y2, n, 1, NULL), REB_OK);
+        memcpy(y3, x, n * sizeof *x);
+        assert_int_equal(reb__filtfilt_run(f, y3, y3, n, 2, &ck), REB_OK); /* in place, two threads */
+        assert_memory_equal(y2, y3, n * sizeof *y2);
+        double range = 0.0, diff = 0.0;
+        for (size_t i = 0; i < n; i++) {
+            range = fmax(range, fabs(y1[i]));
+            diff = fmax(diff, fabs(y2[i] - y1[i]));
+        }
+        /* the rounding scale: the one recursion on the input moved by one ulp per sample */
+        for (size_t i = 0; i < n; i++) y3[i] = nextafter(x[i], i % 2 ? INFINITY : -INFINITY);
+        reb__filter_set_segments(f, 0);
+        assert_int_equal(reb__filtfilt_run(f, y3, y3, n, 1, NULL), REB_OK);
+        reb__filter_set_segments(f, 1);
+        double ulp = 0.0;
+        for (size_t i = 0; i < n; i++) ulp = fmax(ulp, fabs(y3[i] - y1[i]));
+        print_message("filter case %d: segmented - one recursion = %.3g, one-ulp input change = %.3g (output range %.4g)\n",
+                      c, diff / range, ulp / range, range);
+        assert_true(diff <= 2.0 * ulp);
+        assert_blocks_recomputed(f, &ck, x, y2, n, u);
+        reb_filter_destroy(f);
+    }
+    free(fw);
+    free(bw);
+    free(x);
+    free(y1);
+    free(y2);
+    free(y3);
+    free(u);
+}
+
 /* The pass machinery of the pipeline (analysis_internal.h): two threads give the same bits as one,
  * and every block recomputed from the checkpoints alone equals what the whole run wrote. Orders 4
  * (two biquads), 3 (a biquad and a first-order section) and 8; odd and even (mirror) extensions. */
@@ -328,12 +407,7 @@ static void test_filtfilt_threads_and_blocks(void **state)
         memcpy(y2, x, n * sizeof *x);
         assert_int_equal(reb__filtfilt_run(f, y2, y2, n, 2, &ck), REB_OK); /* in place, two threads */
         assert_memory_equal(y1, y2, n * sizeof *y1);
-        for (size_t b = 0; b < nb; b++) {
-            size_t j0 = b * REB__FBLK, len = j0 + REB__FBLK < n ? REB__FBLK : n - j0;
-            memcpy(u, x + j0, len * sizeof *u);
-            reb__filtfilt_block(f, &ck, b, u, len);
-            assert_memory_equal(u, y1 + j0, len * sizeof *u);
-        }
+        assert_blocks_recomputed(f, &ck, x, y1, n, u);
         reb_filter_destroy(f);
     }
     free(fw);
@@ -414,6 +488,7 @@ int main(void)
         cmocka_unit_test(test_band_pass),
         cmocka_unit_test(test_edge_at_impact),
         cmocka_unit_test(test_filtfilt_threads_and_blocks),
+        cmocka_unit_test(test_filtfilt_segments),
         cmocka_unit_test(test_invalid),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

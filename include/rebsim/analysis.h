@@ -62,7 +62,7 @@
  * are kept in addition. Input arrays other than the signal (speed, tacho, marker array) are
  * needed only in step 1: the input's release callback says when a caller may free them.
  *
- * Threads: every stage runs on up to `threads` threads (transforms, resampling, filter sections,
+ * Threads: every stage runs on up to `threads` threads (transforms, resampling, filter segments,
  * envelope blocks; the marker sets one after the other, each on all threads); the results are
  * the same bits at any thread count. Callbacks (emit, progress, release) are called one at a time
  * from the thread that called reb_pipeline_run, in a fixed order.

@@ -47,8 +47,13 @@ typedef struct {
     reb__fstate *fwd, *bwd;
 } reb__ckpt;
 
-/* reb_filter_filtfilt of x[n] into y[n] (x == y allowed), the sections split over two threads when
- * threads >= 2 (the same bits as one thread), storing the checkpoints when ck is not NULL. */
+/* The filtfilt of reb_filter_filtfilt, x[n] into y[n] (x == y allowed), on up to `threads` threads, storing the
+ * checkpoints when ck is not NULL. A record of 2^19 samples or more (with checkpoint blocks that
+ * divide 2^18) runs in segments of 2^18 samples, each started from states warmed up on the samples
+ * before it (envelope.c, "segmented passes": the states then differ from one recursion over the
+ * whole record by less than 1e-28 of their size, so the outputs by rounding); otherwise as one
+ * recursion, its sections split over two threads when threads >= 2 and there are 4 sections or
+ * more. Either way the result is the same bits at any thread count. */
 int reb__filtfilt_run(reb_filter *f, const double *x, double *y, size_t n, unsigned threads,
                       const reb__ckpt *ck);
 
@@ -56,6 +61,10 @@ int reb__filtfilt_run(reb_filter *f, const double *x, double *y, size_t n, unsig
  * reb__filtfilt_run over the same input: bit for bit what that run wrote there. Thread-safe (f is
  * only read). */
 void reb__filtfilt_block(const reb_filter *f, const reb__ckpt *ck, size_t b, double *u, size_t len);
+
+/* Tests: on = 0 runs every record as one recursion (the reference of the segmented passes); on = 1
+ * restores the segments (when the filter has them: a record length of 2^19 or more planned). */
+void reb__filter_set_segments(reb_filter *f, int on);
 
 /* Use an even (mirror) end extension, x[-i] = x[i], in reb_filter_filtfilt instead of the odd one:
  * for the envelope low-pass, whose input is a non-negative level (envelope.h). */

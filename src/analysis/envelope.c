@@ -35,6 +35,8 @@ struct reb_filter {
     int even;                  /* 1: even (mirror) extension instead of odd, see reb__filter_set_even */
     double *lead;              /* [pad] the left extension (forward pass) */
     double *tail;              /* [pad] the right extension, then its forward-pass outputs */
+    size_t seg, warm;          /* segmented passes (reb__filtfilt_run): segment length, warm-up; seg 0 = off */
+    double *save;              /* [segments of n_max x warm] the warm-up samples of each segment */
 };
 
 /* ---- Butterworth design: analog prototype -> prewarp -> bilinear transform ---- */
@@ -76,6 +78,60 @@ static void reb__butter_design(reb_filter *f)
     f->n_sec = s;
 }
 
+/* One section of the cascade on one sample, direct form II transposed. */
+#define REB__SEC_STEP(x, y, b0, b1, b2, a1, a2, z0, z1)                                                    \
+    do {                                                                                                   \
+        (y) = (b0) * (x) + (z0);                                                                           \
+        (z0) = (b1) * (x) - (a1) * (y) + (z1);                                                             \
+        (z1) = (b2) * (x) - (a2) * (y);                                                                    \
+    } while (0)
+
+/* ---- segmented passes ----
+ * A pass of filtfilt is a recursion along the whole record, so one record runs on one thread. A
+ * record of 2 REB__FSEG samples or more is therefore cut into segments of REB__FSEG samples (the
+ * last one takes the remainder), filtered independently on the threads: each segment's sections
+ * start from the states settled to the input `warm` samples before it (as at the record's start)
+ * and run over those warm samples first. The states then differ from the one-thread run's by the
+ * zero-input response of the filter after `warm` steps, which reb__filter_plan_segments makes
+ * smaller than REB__FWARM_TOL of the starting state: far below the rounding of the output (the
+ * difference to the unsegmented pass is rounding, test_envelope). The cut depends on the record
+ * length only, never on the thread count: the result is the same bits at any thread count. */
+#define REB__FSEG ((size_t)1 << 18)
+#define REB__FWARM_TOL 1e-28
+
+static int reb__filter_plan_segments(reb_filter *f)
+{
+    f->seg = f->warm = 0;
+    if (f->n_max < 2 * REB__FSEG) return REB_OK;
+    /* The longest zero-input response over the unit states: each state of each section set to 1,
+     * the cascade run on zero input until every state stays below the tolerance for 64 steps. */
+    size_t warm = 0;
+    const size_t cap = REB__FSEG / 8;
+    for (int u = 0; u < 2 * f->n_sec; u++) {
+        double z[REB__MAX_SEC][2];
+        memset(z, 0, sizeof z);
+        z[u / 2][u % 2] = 1.0;
+        size_t quiet = 0, k = 0;
+        for (; k < cap && quiet < 64; k++) {
+            double x = 0.0, big = 0.0;
+            for (int s = 0; s < f->n_sec; s++) {
+                double y;
+                REB__SEC_STEP(x, y, f->b[s][0], f->b[s][1], f->b[s][2], f->a[s][1], f->a[s][2], z[s][0], z[s][1]);
+                big = fmax(big, fmax(fabs(z[s][0]), fabs(z[s][1])));
+                x = y;
+            }
+            quiet = big < REB__FWARM_TOL ? quiet + 1 : 0;
+        }
+        if (quiet < 64) return REB_OK; /* too slow a decay for a warm-up of at most an eighth segment: off */
+        if (k > warm) warm = k;
+    }
+    f->save = reb__malloc_array(f->n_max / REB__FSEG, warm * sizeof *f->save);
+    if (!f->save) return REB_ENOMEM;
+    f->seg = REB__FSEG;
+    f->warm = warm;
+    return REB_OK;
+}
+
 int reb_filter_create(reb_filter **out, reb_filter_kind kind, int order, double fc_hz, double fs_hz,
                       size_t n_max)
 {
@@ -108,6 +164,10 @@ int reb_filter_create(reb_filter **out, reb_filter_kind kind, int order, double 
         return REB_ENOMEM;
     }
     reb__butter_design(f);
+    if (reb__filter_plan_segments(f) != REB_OK) {
+        reb_filter_destroy(f);
+        return REB_ENOMEM;
+    }
     *out = f;
     return REB_OK;
 }
@@ -115,6 +175,7 @@ int reb_filter_create(reb_filter **out, reb_filter_kind kind, int order, double 
 void reb_filter_destroy(reb_filter *f)
 {
     if (!f) return;
+    free(f->save);
     free(f->lead);
     free(f->tail);
     free(f);
@@ -147,14 +208,6 @@ static void reb__filter_settle_into(const reb_filter *f, double (*z)[2], double 
         u = y;
     }
 }
-
-/* One section of the cascade on one sample, direct form II transposed. */
-#define REB__SEC_STEP(x, y, b0, b1, b2, a1, a2, z0, z1)                                                    \
-    do {                                                                                                   \
-        (y) = (b0) * (x) + (z0);                                                                           \
-        (z0) = (b1) * (x) - (a1) * (y) + (z1);                                                             \
-        (z1) = (b2) * (x) - (a2) * (y);                                                                    \
-    } while (0)
 
 /* Sections s0 .. s1 - 1 over len samples: the first reads in[] and writes out[], the others work
  * in place on out[] (in == out allowed); backward runs from the last sample to the first. Each
@@ -299,8 +352,80 @@ static int reb__pass_exec(reb__pass *P, unsigned threads, reb__progress *prog)
     return reb__par_two(threads, reb__pass_run, &A, reb__pass_run, &B);
 }
 
-int reb__filtfilt_run(reb_filter *f, const double *x, double *y, size_t n, unsigned threads,
-                      const reb__ckpt *ck)
+/* One segment of a segmented pass (see "segmented passes" above): forward, the left extension
+ * (segment 0) or the warm-up samples before it, its blocks, the right extension (the last
+ * segment); backward, mirrored: the right extension's outputs (the last segment) or the warm-up
+ * outputs after it, then its blocks from the last. Checkpoints as in reb__pass_run. */
+typedef struct {
+    reb_filter *f;
+    const double *in;  /* forward: the record's input; backward: the forward outputs (== out) */
+    double *out;
+    size_t n, p, nseg, blk;
+    int backward;
+    const reb__ckpt *ck;
+} reb__segjob;
+
+static int reb__seg_run(void *ctx, size_t k, unsigned worker)
+{
+    (void)worker;
+    const reb__segjob *J = ctx;
+    reb_filter *f = J->f;
+    const size_t G = f->seg, W = f->warm, j0 = k * G, j1 = k + 1 == J->nseg ? J->n : j0 + G, blk = J->blk;
+    const int last = k + 1 == J->nseg;
+    double *w = f->save + k * W, z[REB__MAX_SEC][2];
+    if (!J->backward) {
+        if (k == 0) {
+            reb__filter_settle_into(f, z, J->p ? f->lead[0] : J->in[0]);
+            reb__sec_span(f, z, 0, f->n_sec, f->lead, f->lead, J->p, 0);
+        } else {
+            reb__filter_settle_into(f, z, w[0]);
+            reb__sec_span(f, z, 0, f->n_sec, w, w, W, 0);
+        }
+        for (size_t j = j0; j < j1; j += blk) {
+            if (J->ck) memcpy(J->ck->fwd[j / blk].z, z, sizeof z);
+            reb__sec_span(f, z, 0, f->n_sec, J->in + j, J->out + j, j + blk < j1 ? blk : j1 - j, 0);
+        }
+        if (last) reb__sec_span(f, z, 0, f->n_sec, f->tail, f->tail, J->p, 0);
+        return REB_OK;
+    }
+    if (last) {
+        reb__filter_settle_into(f, z, J->p ? f->tail[J->p - 1] : J->out[J->n - 1]);
+        reb__sec_span(f, z, 0, f->n_sec, f->tail, f->tail, J->p, 1);
+    } else {
+        reb__filter_settle_into(f, z, w[W - 1]);
+        reb__sec_span(f, z, 0, f->n_sec, w, w, W, 1);
+    }
+    for (size_t b = (j1 + blk - 1) / blk; b-- > j0 / blk;) {
+        const size_t s0 = b * blk;
+        if (J->ck) memcpy(J->ck->bwd[b].z, z, sizeof z);
+        reb__sec_span(f, z, 0, f->n_sec, J->out + s0, J->out + s0, s0 + blk < j1 ? blk : j1 - s0, 1);
+    }
+    return REB_OK;
+}
+
+/* Both passes segmented; the warm-up samples are saved before a pass overwrites them. */
+static int reb__filtfilt_segments(reb_filter *f, const double *x, double *y, size_t n, size_t p, unsigned threads,
+                                  const reb__ckpt *ck)
+{
+    const size_t G = f->seg, W = f->warm, nseg = n / G;
+    for (size_t k = 1; k < nseg; k++) memcpy(f->save + k * W, x + k * G - W, W * sizeof *x);
+    reb__segjob J = {f, x, y, n, p, nseg, ck ? ck->blk : REB__FBLK, 0, ck};
+    int rc = reb__par_for(threads ? threads : 1, nseg, reb__seg_run, &J);
+    if (rc) return rc;
+    for (size_t k = 0; k + 1 < nseg; k++) memcpy(f->save + k * W, y + (k + 1) * G, W * sizeof *y);
+    J.in = y;
+    J.backward = 1;
+    return reb__par_for(threads ? threads : 1, nseg, reb__seg_run, &J);
+}
+
+void reb__filter_set_segments(reb_filter *f, int on)
+{
+    if (!on) f->seg = 0;
+    else if (f->save) f->seg = REB__FSEG;
+}
+
+static int reb__filtfilt(reb_filter *f, const double *x, double *y, size_t n, unsigned threads, const reb__ckpt *ck,
+                         int segments)
 {
     assert(f && x && y);
     int rc = reb__filter_check(f, n);
@@ -320,6 +445,8 @@ int reb__filtfilt_run(reb_filter *f, const double *x, double *y, size_t n, unsig
     const double x0 = c * x[0], xn = c * x[n - 1];
     for (size_t i = 0; i < p; i++) f->lead[i] = x0 + sg * x[p - i];
     for (size_t i = 0; i < p; i++) f->tail[i] = xn + sg * x[n - 2 - i];
+    if (segments && f->seg && n >= 2 * f->seg && (!ck || f->seg % ck->blk == 0))
+        return reb__filtfilt_segments(f, x, y, n, p, threads, ck);
     reb__progress *prog = NULL;
     if (threads >= 2 && f->n_sec >= 4 && n >= REB__FPIPE_MIN && (rc = reb__progress_create(&prog)) != REB_OK)
         return rc;
@@ -337,9 +464,16 @@ int reb__filtfilt_run(reb_filter *f, const double *x, double *y, size_t n, unsig
     return rc;
 }
 
+int reb__filtfilt_run(reb_filter *f, const double *x, double *y, size_t n, unsigned threads,
+                      const reb__ckpt *ck)
+{
+    return reb__filtfilt(f, x, y, n, threads, ck, 1);
+}
+
+/* One thread: one recursion over the whole record (no segments: they would only change the bits). */
 int reb_filter_filtfilt(reb_filter *f, const double *x, double *y, size_t n)
 {
-    return reb__filtfilt_run(f, x, y, n, 1, NULL);
+    return reb__filtfilt(f, x, y, n, 1, NULL, 0);
 }
 
 void reb__filtfilt_block(const reb_filter *f, const reb__ckpt *ck, size_t b, double *u, size_t len)
