@@ -65,18 +65,40 @@ static double complex contact_integral(double complex s, double beta, double u)
     return ((cexp(a * u) - 1.0) / a - (cexp(b * u) - 1.0) / b) / (2.0 * I);
 }
 
-/* The noise-free pulse at time t_s (modes at or above 0.45 fs_hz left out). */
-static double clean_pulse(double t_s, double fs_hz)
+/* The modes of the pulse at a rate: those below 0.45 fs_hz (the others left out rather than
+ * aliased), each with its pole s, the norm |int_0^Tc sin(beta u) e^{-s u} du| that makes
+ * `amplitude` the free-ringing amplitude whatever the frequency, and that integral itself, the
+ * contact factor of every t >= Tc. Computed once per pulse instead of at every sample. */
+typedef struct {
+    size_t n;
+    double amplitude[N_MODES], norm[N_MODES];
+    double complex s[N_MODES], full[N_MODES];
+} mode_set;
+
+static void mode_set_init(mode_set *ms, double fs_hz)
+{
+    const double beta = PI / contact_s;
+    ms->n = 0;
+    for (size_t m = 0; m < N_MODES; m++) {
+        if (modes[m].f_hz >= 0.45 * fs_hz) continue;
+        const double complex s = -1.0 / modes[m].tau_s + I * (2.0 * PI * modes[m].f_hz);
+        ms->s[ms->n] = s;
+        ms->amplitude[ms->n] = modes[m].amplitude;
+        ms->full[ms->n] = contact_integral(s, beta, contact_s);
+        ms->norm[ms->n] = cabs(ms->full[ms->n]);
+        ms->n++;
+    }
+}
+
+/* The noise-free pulse at time t_s >= 0. */
+static double clean_pulse(const mode_set *ms, double t_s)
 {
     const double beta = PI / contact_s;
     double y = 0.0;
-    for (size_t m = 0; m < N_MODES; m++) {
-        if (modes[m].f_hz >= 0.45 * fs_hz) continue; /* leave out rather than alias */
-        const double complex s = -1.0 / modes[m].tau_s + I * (2.0 * PI * modes[m].f_hz);
-        /* Normalised so `amplitude` is the free-ringing amplitude whatever the frequency. */
-        const double norm = cabs(contact_integral(s, beta, contact_s));
-        const double complex v = cexp(s * t_s) * contact_integral(s, beta, fmin(t_s, contact_s));
-        y += modes[m].amplitude * cimag(v) / norm;
+    for (size_t m = 0; m < ms->n; m++) {
+        const double complex c = t_s >= contact_s ? ms->full[m] : contact_integral(ms->s[m], beta, t_s);
+        const double complex v = cexp(ms->s[m] * t_s) * c;
+        y += ms->amplitude[m] * cimag(v) / ms->norm[m];
     }
     return y;
 }
@@ -96,11 +118,13 @@ int reb_pulse_builtin_fill(double fs_hz, double *out, size_t n)
     if (want == 0) return builtin_fs_error(fs_hz);
     if (n != want)
         return reb__error(REB_EINVAL, "built-in pulse: buffer of %zu samples, need %zu at %g Hz", n, want, fs_hz);
-    for (size_t i = 0; i < n; i++) out[i] = clean_pulse((double)i / fs_hz, fs_hz);
+    mode_set ms;
+    mode_set_init(&ms, fs_hz);
+    for (size_t i = 0; i < n; i++) out[i] = clean_pulse(&ms, (double)i / fs_hz);
     /* Scale by the peak of the continuous curve (sampled at 1 MHz over the first 10 ms, where the
      * peak lies), not of the samples, so every rate gets the same curve. */
     double peak = 0.0;
-    for (int i = 0; i < 10000; i++) peak = fmax(peak, fabs(clean_pulse(1e-6 * (double)i, fs_hz)));
+    for (int i = 0; i < 10000; i++) peak = fmax(peak, fabs(clean_pulse(&ms, 1e-6 * (double)i)));
     gsl_rng *r = gsl_rng_alloc(gsl_rng_mt19937);
     if (!r) return reb__error(REB_ENOMEM, "built-in pulse: cannot allocate the noise generator");
     gsl_rng_set(r, noise_seed);
