@@ -8,6 +8,11 @@
 #     python3-scipy, python3-h5py via /usr/bin/python3), also a whole process writing its HDF5 file.
 # Each is the best of three runs (the machine is shared: the best is the least disturbed); peak RSS
 # from GNU time. Ratios: analyze / raw FFTW (target <= 1.5), numpy / analyze (target >= 10).
+# And the floor of any program that writes the same results on this machine, also measured here:
+# writing as many bytes as results.h5 + summary.json into a fresh file (dd, 8 MiB blocks: the
+# page cache's first touch, which costs this VM some 2 us per 4 KiB page), the process start
+# (`rebsim --version`) and the raw FFTW executions alone (no plans) spread over the cores; numpy /
+# that floor bounds the ratio any implementation of the chain could reach here.
 # Not a test. usage: sh bench/bench_analyze.sh BUILD/rebsim [seconds ...]
 # SPDX-License-Identifier: GPL-3.0-or-later
 set -eu
@@ -51,10 +56,23 @@ print(" ".join("%d:%d:%d" % ((t["n"],) + ((3, 1) if t["what"] == "record" else (
         if [ -z "$rbest" ] || [ "$(echo "$r $rbest" | awk '{print ($1 < $3)}')" = 1 ]; then rbest="$r"; fi
     done
     rw=${rbest% *} rc=${rbest#* }
+    # the floor: the executions alone (CPU) over the cores, the result bytes written, the start
+    ex=$("$raw" $specs | sed 's/.*CPU \([0-9.]*\) + \([0-9.]*\) = .*/\2/')
+    bytes=$(cat "$tmp/a$d"/* | wc -c)
+    # a new file each time, renamed over the last one as rebsim renames results.h5 over the old one
+    set -- $(best3 sh -c 'dd if=/dev/zero of="$1.new" bs=8M count="$2" 2>/dev/null && mv -f "$1.new" "$1"' sh "$tmp/floor" \
+        $(( (bytes + 8388607) / 8388608 )))
+    fw=$1
+    rm -f "$tmp/floor"
+    set -- $(best3 "$cli" --version)
+    sw=$1
+    cores=$(nproc 2>/dev/null || echo 1)
     echo "== $d s at 25 kHz: $n samples; lengths planned: $specs"
     echo "rebsim analyze (whole process, results.h5 + summary.json): $aw s wall, $au + $as s CPU," \
          "peak RSS $((am / 1024)) MiB ($(awk -v m="$am" -v n="$n" 'BEGIN { printf "%.1f", m * 1024 / n }') bytes per sample)"
     echo "raw FFTW transforms of those lengths (plans + executions): $rw s wall, $rc s CPU"
+    echo "floor: writing $((bytes / 1048576)) MiB into a fresh file $fw s, process start $sw s," \
+         "the executions alone $ex s CPU over $cores cores"
     if [ -x "$PY" ] && "$PY" -c 'import numpy, scipy, h5py' 2>/dev/null; then
         set -- $(best3 "$PY" "$here/analysis_numpy.py" "$g" "$tmp/pulse.wav" "$tmp/np$d.h5")
         echo "numpy/scipy chain (whole process, results in HDF5): $1 s wall, $2 + $3 s CPU, peak RSS $(($4 / 1024)) MiB"
@@ -63,7 +81,11 @@ print(" ".join("%d:%d:%d" % ((t["n"],) + ((3, 1) if t["what"] == "record" else (
         echo "numpy/scipy chain: skipped (/usr/bin/python3 without numpy, scipy, h5py)"
         nw=""
     fi
-    awk -v a="$aw" -v r="$rw" -v p="$nw" 'BEGIN { printf "ratios: analyze / raw FFTW = %.2f (target <= 1.5)", a / r
-        if (p != "") printf ", numpy / analyze = %.1f (target >= 10)", p / a; printf "\n" }'
+    awk -v a="$aw" -v r="$rw" -v p="$nw" -v fw="$fw" -v sw="$sw" -v ex="$ex" -v c="$cores" 'BEGIN {
+        fl = fw + sw + ex / c
+        printf "ratios: analyze / raw FFTW = %.2f (target <= 1.5)", a / r
+        if (p != "") printf ", numpy / analyze = %.1f (target >= 10); numpy / floor (%.2f s) = %.1f, the most" \
+            " any implementation writing these results could reach here", p / a, fl, p / fl
+        printf "\n" }'
     rm -rf "$g" "$tmp/a$d" "$tmp/np$d.h5"
 done
