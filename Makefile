@@ -31,13 +31,15 @@ demo: build
 	@echo "rebsim: the paper's case study (built-in SYNTHETIC pulse) is in $(OUT)/:"
 	@echo "        open $(OUT)/report.html (figures 3-21, numbers beside the paper's), or read $(OUT)/report.md"
 
+# REB_REQUIRE_ORACLES=1: deps has installed python3 with numpy, scipy, h5py and pytest, so an oracle
+# test that finds one missing fails instead of skipping (tests/support/oracle_skip.py)
 test-release: build
-	cd $(BUILD) && ctest --output-on-failure -j $(JOBS)
+	cd $(BUILD) && REB_REQUIRE_ORACLES=1 ctest --output-on-failure -j $(JOBS)
 
 test-asan: deps
 	cmake -S . -B $(ASAN_BUILD) -DCMAKE_BUILD_TYPE=Debug -DREB_WERROR=ON -DREB_SANITIZE=ON > /dev/null
 	cmake --build $(ASAN_BUILD) -j $(JOBS)
-	cd $(ASAN_BUILD) && ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 \
+	cd $(ASAN_BUILD) && REB_REQUIRE_ORACLES=1 ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 \
 		ctest --output-on-failure -j $(JOBS)
 
 test: test-release test-asan

@@ -9,6 +9,7 @@ name=cli_analyze
 . "$(dirname "$0")/support/cli_scratch.sh"
 have_py=0
 command -v python3 >/dev/null 2>&1 && have_py=1
+[ $have_py -eq 1 ] || oracle_missing python3
 # pycheck FILE EXPR: evaluate a Python expression on the parsed JSON `s`
 pycheck() {
     [ $have_py -eq 1 ] || return 0
@@ -169,6 +170,8 @@ if [ -x "$PY" ]; then
     r=$?
     [ $r -eq 77 ] && cat "$tmp/o"
     [ $r -eq 0 ] || [ $r -eq 77 ] || bad "formats differ: $(cat "$tmp/o")"
+else
+    oracle_missing "$PY"
 fi
 # the same numbers at 1 and 2 threads, and in summary.json of every format
 "$cli" analyze "$tmp/gen" --format csv --threads 1 -o "$tmp/t1" --quiet 2>/dev/null || bad "--threads 1 exit"

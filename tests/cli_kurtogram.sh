@@ -19,8 +19,8 @@ lo=$(field "$tmp/k/summary.json" lo_hz); hi=$(field "$tmp/k/summary.json" hi_hz)
 inside "$lo" 6300 "$hi" || bad "generated: band $lo..$hi Hz misses the pulse's 6.3 kHz resonance"
 for f in results.h5 summary.json plot_kurtogram.png plot_kurtogram.svg; do [ -f "$tmp/k/$f" ] || bad "missing $f"; done
 python3 "$PNG_CHECK_DIR/png_check.py" "$tmp/k/plot_kurtogram:700" || bad "figure check"
-python3 - "$tmp/k" <<'PY' || bad "results.h5 / summary.json content"
-import json, sys
+/usr/bin/python3 - "$tmp/k" <<'PY' || bad "results.h5 / summary.json content"
+import json, os, sys
 d = sys.argv[1]
 s = json.load(open(d + "/summary.json"))
 assert s["levels"] == 6 and s["selection"]["min_bw_hz"] == 1000 and s["selection"]["lo_hz"] == 500, s
@@ -28,16 +28,19 @@ assert abs(s["selection"]["hi_hz"] - 25000 / 2.56) < 1e-6, s
 try:
     import h5py
 except ImportError:
-    sys.exit(0)
+    sys.exit(1 if os.environ.get("REB_REQUIRE_ORACLES") == "1" else 0)
 f = h5py.File(d + "/results.h5")
 k = f["kurtogram"]
 n = 1 + sum(2 ** j + 3 * 2 ** (j - 1) for j in range(1, 6)) + 2 ** 6
 assert k["kurtosis"].shape == (n,), k["kurtosis"].shape
 b = s["band"]
 i = [j for j in range(n) if k["row"][j] == b["row"] and k["band"][j] == b["index"]][0]
-assert abs(k["kurtosis"][i] - b["kurtosis"]) <= 1e-12 * abs(b["kurtosis"]), (k["kurtosis"][i], b)
-assert max(k["kurtosis"][j] for j in range(n) if k["hi_hz"][j] - k["lo_hz"][j] >= 1000 - 1e-9 and k["lo_hz"][j] >= 500
-           and k["hi_hz"][j] <= 25000 / 2.56) == b["kurtosis"]
+# summary.json holds 12 significant digits (JSON_REAL_PRECISION(12)): equal to within their rounding
+tol = 5e-12 * abs(b["kurtosis"])
+assert abs(k["kurtosis"][i] - b["kurtosis"]) <= tol, (k["kurtosis"][i], b)
+best = max(k["kurtosis"][j] for j in range(n) if k["hi_hz"][j] - k["lo_hz"][j] >= 1000 - 1e-9 and k["lo_hz"][j] >= 500
+           and k["hi_hz"][j] <= 25000 / 2.56)
+assert best == k["kurtosis"][i] and abs(best - b["kurtosis"]) <= tol, (best, b)
 PY
 
 # the envelope-spectrum criterion at the paper's speed (1000 rpm: the resonances ring through the

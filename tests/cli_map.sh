@@ -14,7 +14,7 @@ export LSAN_OPTIONS
 PY=/usr/bin/python3
 have_py=0
 [ -x "$PY" ] && "$PY" -c 'import h5py, numpy' 2>/dev/null && have_py=1
-[ $have_py -eq 1 ] || echo "note: /usr/bin/python3 with h5py and numpy missing: map contents not checked"
+[ $have_py -eq 1 ] || oracle_missing "/usr/bin/python3 with h5py and numpy (the map contents)"
 # ridge H5 ORDER [FREQ]: in H5's envelope order map the largest bin between 0.8 and 1.2 x ORDER lies
 # within one bin of ORDER in every frame; with FREQ=1 also the envelope rpm-frequency map's rows
 ridge() {

@@ -14,6 +14,7 @@ export LSAN_OPTIONS
 PY=/usr/bin/python3
 have_py=0
 [ -x "$PY" ] && "$PY" -c 'import h5py, numpy' 2>/dev/null && have_py=1
+[ $have_py -eq 1 ] || oracle_missing "/usr/bin/python3 with h5py and numpy"
 # pycheck FILE EXPR: a Python expression on the parsed JSON `s`
 pycheck() {
     [ $have_py -eq 1 ] || return 0

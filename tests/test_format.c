@@ -250,7 +250,8 @@ static void test_table_current(void **state)
     (void)state;
     const char *src = getenv("REB_SRC");
     if (access("/usr/bin/python3", X_OK) != 0 || !src) {
-        printf("skipped: /usr/bin/python3 or REB_SRC absent\n");
+        printf("%s: /usr/bin/python3 or REB_SRC absent\n", test_oracles_required() ? "FAILED" : "skipped");
+        if (test_oracles_required()) fail();
         skip();
     }
     char cmd[8400];

@@ -103,7 +103,8 @@ static void make_tables(tables *tb, const arrays *a)
 static int write_raw(const char *dir, const char *name, const double *x, size_t n)
 {
     char p[4096];
-    snprintf(p, sizeof p, "%s/%s.f64", dir, name);
+    int len = snprintf(p, sizeof p, "%s/%s.f64", dir, name);
+    if (len < 0 || (size_t)len >= sizeof p) return -1;
     FILE *f = fopen(p, "wb");
     if (!f) return -1;
     size_t w = n ? fwrite(x, sizeof *x, n, f) : 0;

@@ -94,6 +94,8 @@ def test_pip_install_into_a_venv(tmp):
         import ensurepip  # noqa: F401  (Debian: python3-venv)
         import setuptools  # noqa: F401
     except ImportError:
+        if os.environ.get("REB_REQUIRE_ORACLES") == "1":  # make test: install-deps installed them
+            pytest.fail("python3-venv or python3-setuptools missing, and REB_REQUIRE_ORACLES=1")
         pytest.skip("python3-venv or python3-setuptools missing")
     env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH",)}
     r = subprocess.run([PY, "-m", "venv", "--system-site-packages", str(tmp / "venv")], capture_output=True,

@@ -370,7 +370,7 @@ int reb_order_create(reb_order_analysis **out, const reb_order_config *cfg, size
     assert(out && cfg);
     *out = NULL;
     reb_envelope_config ec;
-    double spr;
+    double spr = 0.0;
     int rc = reb__order_envelope_config(cfg, 1, &ec, &spr);
     if (rc) return rc;
     reb_order_analysis *o = calloc(1, sizeof *o);

@@ -71,7 +71,7 @@ static int number_in(const json_t *v, const char *path, double lo, double hi, do
 
 static int count_in(const json_t *v, const char *path, double lo, double hi, size_t *out)
 {
-    double x;
+    double x = 0.0;
     if (!json_is_integer(v)) return fail(path, "must be an integer");
     int rc = number_in(v, path, lo, hi, &x);
     if (!rc) *out = (size_t)x;

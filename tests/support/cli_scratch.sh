@@ -1,11 +1,19 @@
 # Shared start of the command-line tests, sourced after setting `name` (the test's name): the
-# scratch folder $tmp (under REB_TMP, removed on exit), the flag `fail` and `bad MESSAGE`.
+# scratch folder $tmp (under REB_TMP, removed on exit), the flag `fail`, `bad MESSAGE` and
+# `oracle_missing WHAT`.
 # SPDX-License-Identifier: GPL-3.0-or-later
 tmp="${REB_TMP:-/tmp}/$name.$$"
 mkdir -p "$tmp" || exit 1
 trap 'rm -rf "$tmp"' EXIT
 fail=0
 bad() { echo "FAIL: $*"; fail=1; }
+# oracle_missing WHAT: an oracle (python3 or one of its modules) is missing, so the checks that use
+# it are not made: said on stdout, and a failure with REB_REQUIRE_ORACLES=1 (make test sets it: its
+# scripts/install-deps.sh has installed them, so a missing one is a broken set-up, not a skip).
+oracle_missing() {
+    if [ "${REB_REQUIRE_ORACLES:-}" = 1 ]; then bad "$* missing (REB_REQUIRE_ORACLES=1: make test installs it)"
+    else echo "note: $* missing: the checks that need it are not made"; fi
+}
 # refused COMMAND WORD ARGS...: `$cli COMMAND ARGS... -o $tmp/bad` fails with exactly one line
 # "rebsim COMMAND: error: ..." on stderr naming WORD, and leaves no $tmp/bad.
 refused() {

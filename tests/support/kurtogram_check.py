@@ -10,8 +10,9 @@ try:
     import numpy as np
     import scipy.signal as ss
 except ImportError as e:  # pragma: no cover
-    print("skipped: %s (Debian python3-numpy, python3-scipy)" % e)
-    sys.exit(77)
+    from oracle_skip import missing
+
+    missing("%s (Debian python3-numpy, python3-scipy)" % e)
 
 SKIP = 16
 

@@ -14,8 +14,9 @@ try:
     import numpy as np
     import scipy.io
 except ImportError as e:  # pragma: no cover
-    print("skipped: %s (Debian python3-h5py, python3-numpy, python3-scipy)" % e)
-    sys.exit(77)
+    from oracle_skip import missing
+
+    missing("%s (Debian python3-h5py, python3-numpy, python3-scipy)" % e)
 
 doc = json.load(open(sys.argv[1]))
 DIR, RAW = doc["dir"], doc["raw"]

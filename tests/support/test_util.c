@@ -139,12 +139,18 @@ void test_write_f64(const char *dir, const char *name, const double *x, size_t n
     assert_int_equal(fclose(f), 0);
 }
 
+int test_oracles_required(void)
+{
+    const char *r = getenv("REB_REQUIRE_ORACLES");
+    return r && strcmp(r, "1") == 0;
+}
+
 int test_python(const char *script, const char *args)
 {
     const char *src = getenv("REB_SRC");
     if (access("/usr/bin/python3", X_OK) != 0) {
-        printf("skipped: /usr/bin/python3 is absent\n");
-        return 77;
+        printf("%s: /usr/bin/python3 is absent\n", test_oracles_required() ? "FAILED" : "skipped");
+        return test_oracles_required() ? 1 : 77;
     }
     if (!src || !*src) src = ".";
     size_t len = strlen(src) + strlen(script) + strlen(args) + 64;

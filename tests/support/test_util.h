@@ -31,6 +31,10 @@ void test_write_f64(const char *dir, const char *name, const double *x, size_t n
  * /usr/bin/python3 itself is absent (message printed). */
 int test_python(const char *script, const char *args);
 
+/* 1 when REB_REQUIRE_ORACLES=1 (make test: the oracles are installed, so a missing one fails the
+ * test instead of skipping it; tests/support/oracle_skip.py). */
+int test_oracles_required(void);
+
 /* Cancellation tests (reb_cancel_fn): test_cancel_poll(c) counts the polls in c->polls and answers
  * "stop" at poll c->stop_at (1-based; 0 = never); tables is free for the test (tables emitted).
  * test_cancel_expect(rc, c, k): the call stopped at poll k returned REB_ECANCELED, its message says
