@@ -18,9 +18,6 @@
  * during each call and restored after it; HDF5's and libmatio's messages end up in
  * reb_last_error(). The library never prints.
  *
- * Contract: /work/coord/results_contract.md (issue 9). Additions to it: reb_results_files (the
- * names of the files a set will hold), and the MAT v7.3 fallback described at reb_results_create.
- *
  * Copyright (C) 2026 the rebsim authors. SPDX-License-Identifier: GPL-3.0-or-later
  */
 #ifndef REBSIM_RESULTS_H
