@@ -3,7 +3,9 @@
  * array, the serial speed scan (checks, sum, the cycle counts entering each block), the reconstruction at shaft and bearing rate, the comparison with the true
  * speed) and the stage inside reb_pipeline_run (from the start of the run to the progress call
  * "marker sets": the signal check, the marker sets, the first touch of the work buffers; a new
- * pipeline each time, as one `rebsim analyze` process has). Best of 5 wall times. Not a test.
+ * pipeline each time, as one `rebsim analyze` process has). Best of 5 wall times; the limit measured
+ * in the same run is a memcpy of the bytes the stage reads (marker array, speed, true speed), and
+ * the speed-up of 2 threads over 1. Not a test.
  * usage: bench_markers [seconds ...]   (default 60 600)
  * SPDX-License-Identifier: GPL-3.0-or-later */
 #include <math.h>
@@ -68,6 +70,18 @@ int main(int argc, char **argv)
         free(t);
         for (size_t i = 0; i < n; i++) x[i] = sin(0.37 * (double)i) * sin(1e-3 * (double)i);
         printf("%.0f s, %zu samples, %zu bearing-rate markers (best of %d, wall ms)\n", dur, n, m, REPS);
+        /* the limit: a memcpy of the bytes the stage reads (marker array, speed, true speed) */
+        double *dst = malloc(n * sizeof *dst), mc = 1e30;
+        if (!dst) die("out of memory");
+        for (int r = 0; r < REPS; r++) {
+            double c0 = now_s();
+            memcpy(dst, mk, n * sizeof *dst);
+            memcpy(dst, v, n * sizeof *dst);
+            memcpy(dst, v, n * sizeof *dst);
+            mc = fmin(mc, now_s() - c0 + 0.0 * dst[r]);
+        }
+        free(dst);
+        double stage[3] = {0.0, 0.0, 0.0};
         for (unsigned th = 1; th <= 2; th++) {
             double best[6] = {1e30, 1e30, 1e30, 1e30, 1e30, 1e30};
             for (int r = 0; r < REPS; r++) {
@@ -125,7 +139,10 @@ int main(int argc, char **argv)
             printf("  threads %u: array %.1f  speed scan %.1f  shaft %.1f  bearing %.1f  compare x3 %.1f  | "
                    "pipeline stage %.1f\n",
                    th, 1e3 * best[0], 1e3 * best[1], 1e3 * best[2], 1e3 * best[3], 1e3 * best[4], 1e3 * best[5]);
+            stage[th] = best[5];
         }
+        printf("  stage: %.1fx a memcpy of the %zu MB it reads (%.1f ms) at 2 threads; 2 threads %.2fx faster than 1\n",
+               stage[2] / mc, 3 * n * sizeof(double) >> 20, 1e3 * mc, stage[1] / stage[2]);
         free(v);
         free(mk);
         free(x);
