@@ -489,6 +489,75 @@ static void test_read_truncated_audio(void **state)
     }
 }
 
+/* The exact-length path of uncompressed audio (the whole record allocated at once, one channel
+ * decoded straight into it in blocks of 2^20 frames) against the growing path of a compressed file
+ * holding the same samples: a record longer than two blocks, whole and cut across a block edge, mono
+ * float and PCM, a stereo PCM channel, a container per family (WAV, W64, AIFF, AU, CAF); each equal
+ * sample for sample to what was written. */
+static void test_read_audio_exact_paths(void **state)
+{
+    fixture *f = *state;
+    const size_t N = ((size_t)1 << 21) + 4321;
+    int16_t *pcm = malloc(2 * N * sizeof *pcm);
+    float *fl = malloc(N * sizeof *fl);
+    assert_non_null(pcm);
+    assert_non_null(fl);
+    for (size_t i = 0; i < N; i++) {
+        pcm[2 * i] = (int16_t)((int)(i * 7919u % 65536u) - 32768);
+        pcm[2 * i + 1] = (int16_t)(12345 - (int)(i % 24690u));
+        fl[i] = (float)(2.385 * sin(0.3711 * (double)i) - 0.4123);
+    }
+    static const struct {
+        const char *name;
+        int format, channels;
+    } files[] = {{"f.wav", SF_FORMAT_WAV | SF_FORMAT_FLOAT, 1},   {"p.w64", SF_FORMAT_W64 | SF_FORMAT_PCM_16, 1},
+                 {"s.aiff", SF_FORMAT_AIFF | SF_FORMAT_PCM_16, 2}, {"s.au", SF_FORMAT_AU | SF_FORMAT_PCM_16, 2},
+                 {"f.caf", SF_FORMAT_CAF | SF_FORMAT_FLOAT, 1},    {"s.flac", SF_FORMAT_FLAC | SF_FORMAT_PCM_16, 2}};
+    for (size_t k = 0; k < sizeof files / sizeof files[0]; k++) {
+        const int chans = files[k].channels, is_float = (files[k].format & SF_FORMAT_SUBMASK) == SF_FORMAT_FLOAT;
+        SF_INFO info;
+        memset(&info, 0, sizeof info);
+        info.samplerate = 8000;
+        info.channels = chans;
+        info.format = files[k].format;
+        SNDFILE *sf = sf_open(at(f, files[k].name), SFM_WRITE, &info);
+        assert_non_null(sf);
+        if (is_float) assert_int_equal(sf_writef_float(sf, fl, (sf_count_t)N), N);
+        else if (chans == 2) assert_int_equal(sf_writef_short(sf, pcm, (sf_count_t)N), N);
+        else { /* channel 0 alone */
+            int16_t *mono = malloc(N * sizeof *mono);
+            assert_non_null(mono);
+            for (size_t i = 0; i < N; i++) mono[i] = pcm[2 * i];
+            assert_int_equal(sf_writef_short(sf, mono, (sf_count_t)N), N);
+            free(mono);
+        }
+        sf_close(sf);
+        for (int cut = 0; cut < 2; cut++)
+            for (size_t c = 0; c < (size_t)chans; c++) {
+                reb_read_options o = reb_read_options_default();
+                o.channel = c;
+                size_t i0 = 0, n = N;
+                if (cut) { /* frames 1048000 .. 1048000 + 1000 * 8 - 1: across the first block's end */
+                    o.start_s = 131.0;
+                    o.length_s = 1.0;
+                    i0 = 1048000;
+                    n = 8000;
+                }
+                reb_signal s;
+                assert_int_equal(reb_signal_read(&s, f->path, &o), REB_OK);
+                assert_int_equal(s.n, n);
+                for (size_t i = 0; i < n; i++) {
+                    const double want = is_float ? (double)fl[i0 + i] : (double)pcm[2 * (i0 + i) + c] / 32768.0;
+                    if (s.x[i] != want) fail_msg("%s channel %zu cut %d: sample %zu is %.17g, written %.17g",
+                                                 files[k].name, c, cut, i0 + i, s.x[i], want);
+                }
+                reb_signal_free(&s);
+            }
+    }
+    free(pcm);
+    free(fl);
+}
+
 static void test_read_f64(void **state)
 {
     fixture *f = *state;
@@ -883,6 +952,14 @@ static void test_read_errors(void **state)
     assert_null(t.data);
     put_text(at(f, "ragged.csv"), "1,2\n3\n");
     expect_error(reb_table_read(&t, f->path), REB_EFORMAT, "line 2");
+    /* binary bytes: a NUL in line 1 (an audio file without a newline byte: refused without reading it
+     * all) or further down, named by its line */
+    put_bytes(at(f, "nul1.csv"), "t_s\0\1\2\n0.5\n", 11);
+    expect_error(reb_table_read(&t, f->path), REB_EFORMAT, "line 1: holds a NUL byte");
+    put_bytes(at(f, "nul2.csv"), "t_s\n0.5\0\n0.7\n", 13);
+    expect_error(reb_table_read(&t, f->path), REB_EFORMAT, "line 2: holds a NUL byte");
+    put_bytes(at(f, "nul3.csv"), "t_s\n\0", 5);
+    expect_error(reb_table_read(&t, f->path), REB_EFORMAT, "line 2: holds a NUL byte");
 
     put_text(at(f, "nan.csv"), "1\n2\nnan\n4\n");
     expect_error(reb_signal_read(&s, f->path, &o), REB_EFORMAT, "sample 2 is NaN");
@@ -1793,6 +1870,7 @@ int main(void)
         cmocka_unit_test_setup_teardown(test_roundtrip_f32, setup, teardown),
         cmocka_unit_test_setup_teardown(test_read_flac_and_pcm_wav, setup, teardown),
         cmocka_unit_test_setup_teardown(test_read_truncated_audio, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_read_audio_exact_paths, setup, teardown),
         cmocka_unit_test_setup_teardown(test_read_f64, setup, teardown),
         cmocka_unit_test_setup_teardown(test_read_text_variants, setup, teardown),
         cmocka_unit_test_setup_teardown(test_read_npy, setup, teardown),

@@ -214,6 +214,56 @@ static int reb__sndfile_truncated(SNDFILE *sf, char *detail, size_t len)
     return 0;
 }
 
+/* 1 when the header's frame count of an open file can be trusted for the allocation: uncompressed
+ * samples (integer PCM, A/u-law, float, double) in a container that derives the count from its data
+ * chunk's size (after reb__sndfile_truncated has refused a chunk cut short), and a count the file's
+ * size can hold. Then libsndfile decodes exactly that many frames, and the result is allocated at
+ * once; otherwise the count is only a claim. */
+static int reb__sndfile_exact(const char *path, const SF_INFO *info)
+{
+    size_t bytes; /* per sample in the file */
+    switch (info->format & SF_FORMAT_SUBMASK) {
+    case SF_FORMAT_PCM_S8:
+    case SF_FORMAT_PCM_U8:
+    case SF_FORMAT_ULAW:
+    case SF_FORMAT_ALAW:
+        bytes = 1;
+        break;
+    case SF_FORMAT_PCM_16:
+        bytes = 2;
+        break;
+    case SF_FORMAT_PCM_24:
+        bytes = 3;
+        break;
+    case SF_FORMAT_PCM_32:
+    case SF_FORMAT_FLOAT:
+        bytes = 4;
+        break;
+    case SF_FORMAT_DOUBLE:
+        bytes = 8;
+        break;
+    default:
+        return 0; /* compressed (FLAC, Vorbis, Opus, MPEG, ADPCM, ...) */
+    }
+    switch (info->format & SF_FORMAT_TYPEMASK) {
+    case SF_FORMAT_WAV:
+    case SF_FORMAT_WAVEX:
+    case SF_FORMAT_W64:
+    case SF_FORMAT_RF64:
+    case SF_FORMAT_AIFF:
+    case SF_FORMAT_AU:
+    case SF_FORMAT_CAF:
+    case SF_FORMAT_RAW:
+        break;
+    default:
+        return 0;
+    }
+    struct stat st;
+    if (stat(path, &st) != 0 || !S_ISREG(st.st_mode) || info->frames <= 0 || info->channels <= 0) return 0;
+    const unsigned long long width = bytes * (unsigned long long)info->channels;
+    return (unsigned long long)info->frames <= (unsigned long long)st.st_size / width;
+}
+
 int reb__read_sndfile(const char *path, const reb_read_options *opt, double **x, size_t *n, double *fs_hz,
                       reb__read_info *ri)
 {
@@ -249,15 +299,19 @@ int reb__read_sndfile(const char *path, const reb_read_options *opt, double **x,
     if (rc == REB_OK) rc = reb__cut_range(path, opt, *fs_hz, total, &i0, &cnt);
     if (rc) goto done;
     /* The header's frame count is a claim (a FLAC or Ogg stream of a few bytes may announce 2^36
-     * frames): the buffer grows with the frames actually decoded, at most twice what they need. */
-    size_t cap = cnt < 65536 ? cnt : 65536;
-    if (!(y = reb__malloc_array(cap, sizeof *y))) {
+     * frames): the buffer grows with the frames actually decoded, at most twice what they need.
+     * Uncompressed samples in a container whose count is the data chunk's size, and that the file's
+     * size can hold, are allocated exactly at once (huge pages, no growth) and, for one channel,
+     * decoded straight into it. */
+    const int exact = reb__sndfile_exact(path, &info);
+    const int in_place = exact && nch == 1;
+    const size_t chunk = in_place ? (size_t)1 << 20 : 4096;
+    size_t cap = exact ? cnt : cnt < 65536 ? cnt : 65536;
+    if (!(y = exact ? reb__big_malloc_array(cap, sizeof *y) : reb__malloc_array(cap, sizeof *y))) {
         rc = REB_ENOMEM;
         goto done;
     }
-    const size_t chunk = 4096;
-    buf = reb__malloc_array(chunk, nch * sizeof *buf);
-    if (!buf) {
+    if (!in_place && !(buf = reb__malloc_array(chunk, nch * sizeof *buf))) {
         rc = REB_ENOMEM;
         goto done;
     }
@@ -267,7 +321,7 @@ int reb__read_sndfile(const char *path, const reb_read_options *opt, double **x,
     }
     for (size_t k = 0; k < cnt;) {
         size_t want = cnt - k < chunk ? cnt - k : chunk;
-        sf_count_t got = sf_readf_double(sf, buf, (sf_count_t)want);
+        sf_count_t got = sf_readf_double(sf, in_place ? y + k : buf, (sf_count_t)want);
         if (got <= 0 && opt->length_s == 0 && k > 0 && (info.format & SF_FORMAT_TYPEMASK) == SF_FORMAT_MPEG) {
             /* MP3 may announce an estimated length: to the end means what is there */
             cnt = k;
@@ -278,7 +332,7 @@ int reb__read_sndfile(const char *path, const reb_read_options *opt, double **x,
                             i0 + k, total, sf_error(sf) ? sf_strerror(sf) : "the data end there");
             goto done;
         }
-        if (k + (size_t)got > cap) {
+        if (k + (size_t)got > cap) { /* never when exact: cap = cnt */
             size_t nc = cap > cnt / 2 ? cnt : 2 * cap;
             double *ny = reb__realloc_array(y, nc, sizeof *y);
             if (!ny) {
@@ -288,8 +342,9 @@ int reb__read_sndfile(const char *path, const reb_read_options *opt, double **x,
             y = ny;
             cap = nc;
         }
-        for (size_t j = 0; j < (size_t)got; j++)
-            y[k + j] = buf[j * nch + opt->channel];
+        if (!in_place)
+            for (size_t j = 0; j < (size_t)got; j++)
+                y[k + j] = buf[j * nch + opt->channel];
         k += (size_t)got;
     }
     *x = y;

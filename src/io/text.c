@@ -7,6 +7,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 
 #include "core/error_internal.h"
 #include "io/io_internal.h"
@@ -91,6 +92,21 @@ static int reb__parse_number(char *s, char delim, double *v)
     return 0;
 }
 
+/* 1 when the first line of the regular file f (rewound afterwards) holds a NUL byte, found in its
+ * first 64 KiB: the table reader would refuse line 1 anyway, but only after reading the whole line
+ * (an audio file of zeros without a newline byte: all of it). 0 otherwise, or when f is no regular
+ * file (nothing is read from a pipe). */
+static int reb__first_line_binary(FILE *f)
+{
+    struct stat st;
+    if (fstat(fileno(f), &st) != 0 || !S_ISREG(st.st_mode)) return 0;
+    char b[65536];
+    const size_t got = fread(b, 1, sizeof b, f);
+    const char *nul = memchr(b, '\0', got), *nl = memchr(b, '\n', got);
+    rewind(f); /* also clears a read error: the reader meets it again and names it */
+    return nul && (!nl || nul < nl);
+}
+
 int reb__table_read_lines(reb_table *out, const char *path, size_t **line_of_row)
 {
     char eb[128];
@@ -99,6 +115,10 @@ int reb__table_read_lines(reb_table *out, const char *path, size_t **line_of_row
     if (line_of_row) *line_of_row = NULL;
     FILE *f = fopen(path, "r");
     if (!f) return reb__error(REB_EIO, "cannot open '%s': %s", path, reb__strerror(errno, eb, sizeof eb));
+    if (reb__first_line_binary(f)) {
+        fclose(f);
+        return reb__error(REB_EFORMAT, "%s line %zu: holds a NUL byte (binary file?)", path, (size_t)1);
+    }
     locale_t old_locale = reb__c_locale_begin(); /* "1.5" means 1.5 under any setlocale */
 
     char *line = NULL, **cells = NULL, **names = NULL;
