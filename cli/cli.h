@@ -84,6 +84,54 @@ int cli_read_signal(const char *cmd, const char *what, const char *path, const r
  * caller reads it as a signal), 0, or -1 after printing one line for cmd. */
 int cli_read_times(const char *cmd, const char *path, double **t, size_t *m);
 
+/* reb_signal_read_channels (n_channels may be NULL), or the same file read ahead by the current
+ * cli_prefetch. Prints nothing. */
+int cli_signal_read(reb_signal *out, const char *path, const reb_read_options *o, size_t *n_channels);
+
+/* ---- the input files of a command read ahead on two threads (cli_prefetch.c) ----
+ * A command queues the files it is going to read (its signal, the speed, marker and impact files of
+ * a generate folder), cli_prefetch_run reads them on the calling thread and one more, and the
+ * command then goes through its reads in its own order as before: cli_read_signal, cli_signal_read
+ * and cli_read_times hand over a file read ahead when it was read with the same options, and read it
+ * themselves otherwise. A read ahead that failed is not handed over: the command's own read fails
+ * again, in its place, with its one-line message (so the checks, their order and every message are
+ * those of the sequential run; the library's messages are thread-local). Only audio files
+ * (libsndfile: its handles are independent) and t_s tables are read ahead; other kinds (MATLAB via
+ * libmatio and HDF5, .npy, raw, text arrays) are read in turn by the command. Results are those of
+ * the sequential reads, bit for bit. */
+#define CLI_PREFETCH_MAX 8
+typedef struct {
+    const char *path;   /* borrowed */
+    int want_times;     /* a t_s table (cli_read_times) */
+    int want_signal;    /* the file as a signal (after want_times: only when it is no t_s table) */
+    int fs_from_file;   /* read at the file's rate: a later read at a given rate takes it if they agree */
+    reb_read_options o;
+    /* results */
+    int times_rc, rc, have_signal;
+    double *t;
+    size_t m, nch;
+    reb_signal sig;
+} cli_prefetch_item;
+
+typedef struct {
+    cli_prefetch_item item[CLI_PREFETCH_MAX];
+    size_t n;
+} cli_prefetch;
+
+void cli_prefetch_init(cli_prefetch *p);
+/* Queue path as a signal read with o (NULL: the defaults; o->fs_hz 0: at the file's rate, checked
+ * when taken; the string o->variable is borrowed). path NULL, a kind other than audio, or a full
+ * queue: nothing queued (the command reads it itself). */
+void cli_prefetch_signal(cli_prefetch *p, const char *path, const reb_read_options *o);
+/* Queue path as a t_s table and, when signal_too and it is none, as a signal at the file's rate. */
+void cli_prefetch_times(cli_prefetch *p, const char *path, int signal_too);
+/* Read what is queued (two threads; one when a thread cannot be started) and make p the current
+ * prefetch of cli_read_signal, cli_signal_read and cli_read_times. Cannot fail (a failed read is
+ * redone by the command). */
+void cli_prefetch_run(cli_prefetch *p);
+/* Free what was not handed over; p is no longer current. Accepts a p never run. */
+void cli_prefetch_free(cli_prefetch *p);
+
 /* The warnings of a pulse selection (REB_PULSE_WARN_*, pulse.h) as sentences, one per flag set, into
  * text[k] (at most CLI_PULSE_WARNINGS_MAX); fs_hz: the recording's rate. Returns how many. */
 #define CLI_PULSE_WARNINGS_MAX 2

@@ -123,6 +123,9 @@ int cli_runup_load(const char *cmd, cli_runup_signal *s)
     ro.fs_hz = s->fs_hz;
     ro.variable = s->variable;
     ro.channel = s->channel;
+    cli_prefetch_signal(&s->pf, s->sig_path, &ro);
+    if (s->prefetch) s->prefetch(s, s->prefetch_ctx, &s->pf);
+    cli_prefetch_run(&s->pf);
     if (cli_read_signal(cmd, "signal", s->sig_path, &ro, s->channel_given || s->from_folder, &s->sig) != 0) return -1;
     int rc;
     if (s->bearing || s->fault) {
@@ -157,14 +160,18 @@ int cli_runup_load(const char *cmd, cli_runup_signal *s)
     return 0;
 }
 
-void cli_runup_signal_free(cli_runup_signal *s) { reb_signal_free(&s->sig); }
+void cli_runup_signal_free(cli_runup_signal *s)
+{
+    reb_signal_free(&s->sig);
+    cli_prefetch_free(&s->pf);
+}
 
 int cli_runup_read_same(const char *cmd, const cli_runup_signal *s, const char *path, const char *what, double **out)
 {
     reb_read_options o = reb_read_options_default();
     o.fs_hz = s->sig.fs_hz;
     reb_signal a = {0};
-    int rc = reb_signal_read(&a, path, &o);
+    int rc = cli_signal_read(&a, path, &o, NULL);
     if (rc != REB_OK) return cli_lib_error(cmd, what, rc), -1;
     if (a.n != s->sig.n || fabs(a.fs_hz - s->sig.fs_hz) > 1e-6 * s->sig.fs_hz) {
         cli_error(cmd, "%s %s has %zu samples at %g Hz, the signal %zu at %g Hz (they must match)", what, path, a.n,

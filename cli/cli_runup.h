@@ -34,7 +34,8 @@ enum {
         {"iterations", 1, CLI_TL_ITER}, {"refine-harmonics", 1, CLI_TL_RHARM}
 
 /* The signal, its fault order and the envelope band. */
-typedef struct {
+typedef struct cli_runup_signal cli_runup_signal;
+struct cli_runup_signal {
     /* options */
     const char *input, *variable, *bearing, *fault;
     double fs_hz, order;      /* --fs (0 = from the file), --order (NaN = none) */
@@ -52,15 +53,22 @@ typedef struct {
     double file_rpm;          /* a CWRU-style .mat file's X<n>RPM next to X<n>_..., else NaN */
     char file_rpm_var[64];
     const char *fault_label;  /* BPFO, BPFI, BSF, 2xBSF, FTF, or "fault order" */
-} cli_runup_signal;
+    /* set by the command before cli_runup_load (NULL: none): queues on pf the other files it is
+     * going to read (cli_prefetch_signal, cli_prefetch_times; cli.h), called once the folder's paths
+     * are known; they are read on two threads with the signal and handed over to
+     * cli_runup_read_same and cli_read_times (freed by cli_runup_signal_free when not taken) */
+    void (*prefetch)(const cli_runup_signal *s, const void *ctx, cli_prefetch *pf);
+    const void *prefetch_ctx;
+    cli_prefetch pf;
+};
 
 /* Defaults (envelope band of envelope.h, h5 results, order NaN). */
 void cli_runup_signal_init(cli_runup_signal *s);
 /* Handle a shared signal option: 1 handled, 0 not one of them, -1 bad value (printed). */
 int cli_runup_signal_option(cli_runup_signal *s, const char *cmd, int id, const char *v);
 /* Read the signal (file or generate folder: signal, speed, marker paths and the order from
- * meta.json, options given win), the order from --bearing/--fault, a CWRU rpm variable. 0 or -1
- * (printed). */
+ * meta.json, options given win), and what s->prefetch queues ahead of the command's own reads, the
+ * order from --bearing/--fault, a CWRU rpm variable. 0 or -1 (printed). */
 int cli_runup_load(const char *cmd, cli_runup_signal *s);
 void cli_runup_signal_free(cli_runup_signal *s);
 /* A second array of the signal's length from path (speed, marker, tacho), rate checked: 0, or -1

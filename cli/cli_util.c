@@ -166,7 +166,7 @@ int cli_read_signal(const char *cmd, const char *what, const char *path, const r
                     reb_signal *out)
 {
     size_t nch = 1;
-    int rc = reb_signal_read_channels(out, path, o, &nch);
+    int rc = cli_signal_read(out, path, o, &nch);
     if (rc != REB_OK) return cli_lib_error(cmd, what, rc), -1;
     if (!channel_given && nch > 1) {
         reb_signal_free(out);
@@ -503,25 +503,4 @@ void cli_progress_cb(void *user, size_t done, size_t total)
                 100.0 * frac, rate, eta);
     }
     fflush(stderr);
-}
-
-int cli_read_times(const char *cmd, const char *path, double **t, size_t *m)
-{
-    reb_table tb;
-    if (reb_table_read(&tb, path) != REB_OK) return 1;
-    int c = reb_table_column(&tb, "t_s");
-    if (c < 0) {
-        reb_table_free(&tb);
-        return 1;
-    }
-    *t = malloc((tb.n_rows ? tb.n_rows : 1) * sizeof **t);
-    if (!*t) {
-        reb_table_free(&tb);
-        cli_error(cmd, "out of memory");
-        return -1;
-    }
-    for (size_t r = 0; r < tb.n_rows; r++) (*t)[r] = tb.data[r * tb.n_cols + (size_t)c];
-    *m = tb.n_rows;
-    reb_table_free(&tb);
-    return 0;
 }

@@ -218,7 +218,7 @@ static int read_same(const char *path, const char *what, size_t n, double fs_hz,
 {
     reb_read_options o = reb_read_options_default();
     o.fs_hz = fs_hz;
-    int rc = reb_signal_read(out, path, &o);
+    int rc = cli_signal_read(out, path, &o, NULL);
     if (rc != REB_OK) return cli_lib_error(CMD, what, rc), -1;
     if (out->n != n) {
         cli_error(CMD, "%s %s has %zu samples, the signal %zu (they must have the same length)", what, path, out->n, n);
@@ -643,6 +643,8 @@ int analyze_run(args *a)
     reb_pipeline *pl = NULL;
     char *summary = NULL, *input_json = NULL, *line = NULL;
     json_t *jin = json_object();
+    cli_prefetch pf;
+    cli_prefetch_init(&pf);
     /* every library message names the option (cli_set_names; reset before returning) */
     const cli_names names = {fields, sizeof fields / sizeof fields[0], 0, {a->input, a->outdir, a->pulse, a->speed}};
     cli_set_names(&names);
@@ -653,6 +655,20 @@ int analyze_run(args *a)
     ro.fs_hz = a->fs_hz;
     ro.variable = a->variable;
     ro.channel = a->channel;
+    /* The files read below: a speed file (also the truth; a folder's when no --rpm: the rpm of a
+     * CWRU-style .mat file below is looked for only outside a folder), pre-generated or tacho
+     * markers (with --speed-from-vibration a folder's speed.wav is the truth only and its
+     * marker.wav not used), the true impact times. They are independent: read ahead on two threads,
+     * then taken in this order with the checks and messages of reading them one after the other. */
+    const char *speed_path = a->speed ? a->speed : (a->from_folder && isnan(a->rpm) ? a->sp_path : NULL);
+    const char *mk_path = a->markers ? a->markers : (a->from_folder && !a->tacho && !a->vibration ? a->mk_path : NULL);
+    const char *imp_path = a->impacts ? a->impacts : (a->from_folder ? a->imp_path : NULL);
+    cli_prefetch_signal(&pf, sig_path, &ro);
+    cli_prefetch_signal(&pf, speed_path, NULL);
+    if (mk_path) cli_prefetch_times(&pf, mk_path, 1);
+    else cli_prefetch_signal(&pf, a->tacho, NULL);
+    cli_prefetch_times(&pf, imp_path, 0);
+    cli_prefetch_run(&pf);
     if (cli_read_signal(CMD, "signal", sig_path, &ro, a->channel_given || a->from_folder, &sig) != 0) goto done;
     const size_t n = sig.n;
     const double fs = sig.fs_hz;
@@ -703,9 +719,7 @@ int analyze_run(args *a)
     in.rpm = rpm;
     if (!isnan(rpm)) json_object_set_new(jin, "rpm_source", json_string(rpm_var[0] ? rpm_var : "--rpm"));
 
-    /* Speed information: a speed file (also the truth), pre-generated or tacho markers; with
-     * --speed-from-vibration a folder's speed.wav is the truth only and its marker.wav not used. */
-    const char *speed_path = a->speed ? a->speed : (a->from_folder && isnan(rpm) ? a->sp_path : NULL);
+    /* Speed information (speed_path, mk_path above) */
     if (speed_path) {
         if (read_same(speed_path, "speed", n, fs, &speed) != 0) goto done;
         if (a->speed_rpm)
@@ -733,7 +747,6 @@ int analyze_run(args *a)
         in.tacholess = &tlc;
         json_object_set_new(jin, "speed_from_vibration", json_true());
     }
-    const char *mk_path = a->markers ? a->markers : (a->from_folder && !a->tacho && !a->vibration ? a->mk_path : NULL);
     if (mk_path) {
         int r = cli_read_times(CMD, mk_path, &mtimes, &n_mtimes);
         if (r < 0) goto done;
@@ -761,7 +774,6 @@ int analyze_run(args *a)
                   a->bearing ? "--bearing/--fault" : "--order");
         goto done;
     }
-    const char *imp_path = a->impacts ? a->impacts : (a->from_folder ? a->imp_path : NULL);
     if (imp_path) {
         int r = cli_read_times(CMD, imp_path, &imp, &n_imp);
         if (r != 0 && a->impacts) {
@@ -846,6 +858,7 @@ done:
     reb_signal_free(&pulse);
     free(mtimes);
     free(imp);
+    cli_prefetch_free(&pf);
     cli_set_names(NULL);
     return status;
 }

@@ -239,6 +239,23 @@ typedef struct {
     int tacholess;
 } speed_info;
 
+/* The speed file of get_speed's last source: --speed, else a folder's speed.wav, or NULL. */
+static const char *speed_file(const args *a)
+{
+    return a->speed ? a->speed : (a->s.from_folder ? a->s.folder_speed : NULL);
+}
+
+/* cli_runup_signal.prefetch: the file get_speed is going to read (--markers, --tacho, or the speed
+ * file when no other source comes first), read with the signal */
+static void queue_speed(const cli_runup_signal *s, const void *ctx, cli_prefetch *pf)
+{
+    const args *a = ctx;
+    (void)s;
+    if (a->markers) cli_prefetch_times(pf, a->markers, 1);
+    else if (a->tacho) cli_prefetch_signal(pf, a->tacho, NULL);
+    else if (!a->vibration && isnan(a->rpm)) cli_prefetch_signal(pf, speed_file(a), NULL);
+}
+
 static int get_speed(args *a, speed_info *sp)
 {
     cli_runup_signal *s = &a->s;
@@ -296,7 +313,7 @@ static int get_speed(args *a, speed_info *sp)
         for (size_t i = 0; i < n; i++) sp->speed_hz[i] = rpm / 60.0;
         return 0;
     }
-    const char *path = a->speed ? a->speed : (s->from_folder ? s->folder_speed : NULL);
+    const char *path = speed_file(a);
     if (!path) {
         cli_error(CMD, "no speed: give --rpm, --speed, --tacho, --markers or --speed-from-vibration (or a generate "
                        "folder)");
@@ -572,6 +589,8 @@ static int run(args *a)
     cli_plot cp;
     memset(&cp, 0, sizeof cp);
 
+    s->prefetch = queue_speed;
+    s->prefetch_ctx = a;
     if (cli_runup_load(CMD, s) != 0) goto done;
     if (get_speed(a, &sp) != 0) goto done;
     if (!a->orders) { /* 1x, 2x and the fault order's first three harmonics */

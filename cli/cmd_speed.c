@@ -110,6 +110,19 @@ static int markers_of(const double *speed, size_t n, double fs, double order, do
     return reb_markers_reconstruct(&rc, speed, n, NULL, *t, *m, m);
 }
 
+/* The file of the true speed: --true-speed, else a folder's speed.wav unless --true-rpm; or NULL. */
+static const char *truth_file(const cli_runup_signal *s, const args *a)
+{
+    if (a->true_speed) return a->true_speed;
+    return s->from_folder && isnan(a->true_rpm) ? s->folder_speed : NULL;
+}
+
+/* cli_runup_signal.prefetch: the true speed is read with the signal */
+static void queue_truth(const cli_runup_signal *s, const void *ctx, cli_prefetch *pf)
+{
+    cli_prefetch_signal(pf, truth_file(s, ctx), NULL);
+}
+
 static int run(args *a)
 {
     int status = REB_EXIT_FAIL, rc = REB_OK, prc = 0;
@@ -124,14 +137,15 @@ static int run(args *a)
     cli_plot cp;
     memset(&cp, 0, sizeof cp);
 
+    s->prefetch = queue_truth;
+    s->prefetch_ctx = a;
     if (cli_runup_load(CMD, s) != 0) goto done;
     const size_t n = s->sig.n;
     const double fs = s->sig.fs_hz;
 
     /* the true speed, when known */
-    const char *truth_src = NULL;
-    if (a->true_speed || (s->from_folder && isnan(a->true_rpm))) {
-        truth_src = a->true_speed ? a->true_speed : s->folder_speed;
+    const char *truth_src = truth_file(s, a);
+    if (truth_src) {
         if (cli_runup_read_same(CMD, s, truth_src, "true speed", &truth) != 0) goto done;
         if (a->true_in_rpm)
             for (size_t i = 0; i < n; i++) truth[i] /= 60.0;

@@ -289,5 +289,23 @@ expect_error "$tmp/gen" --speed-from-vibration --rpm-range 500,1500 --track-harm
 grep -q -- "--track-harmonics" "$tmp/e" || bad "--track-harmonics 0: message does not name the option"
 expect_error "$sig" --speed-from-vibration --rpm-range 500,1500
 expect_error "$tmp/missing.wav"
+# a generate folder's files are read ahead on two threads: a bad speed, marker or signal file is still
+# refused as when read one after the other (one line naming the file and what is wrong, in the same
+# order of checks: the signal first), nothing written
+"$cli" generate --fs 20000 -o "$tmp/gen20" --quiet || bad "generate --fs 20000"
+for what in speed_cut speed_rate marker_gone signal_cut both_cut; do
+    d="$tmp/badgen_$what"
+    cp -r "$tmp/gen" "$d"
+    case $what in
+    speed_cut) head -c 30000 "$tmp/gen/speed.wav" >"$d/speed.wav"; want="speed: $d/speed.wav: truncated" ;;
+    speed_rate) cp "$tmp/gen20/speed.wav" "$d/speed.wav"; want="speed: $d/speed.wav: the file is sampled at 20000 Hz but 25000 Hz" ;;
+    marker_gone) rm "$d/marker.wav"; want="marker file: cannot open '$d/marker.wav'" ;;
+    signal_cut) head -c 30000 "$tmp/gen/signal.wav" >"$d/signal.wav"; want="signal: $d/signal.wav: truncated" ;;
+    both_cut) head -c 30000 "$tmp/gen/signal.wav" >"$d/signal.wav"; head -c 30000 "$tmp/gen/speed.wav" >"$d/speed.wav"
+        want="signal: $d/signal.wav: truncated" ;;
+    esac
+    expect_error "$d"
+    grep -qF "rebsim analyze: error: $want" "$tmp/e" || bad "folder with $what: message '$(cat "$tmp/e")', expected '$want'"
+done
 if "$cli" analyze "$sig" >"$tmp/o" 2>"$tmp/e"; then bad "accepted without -o"; fi
 exit $fail

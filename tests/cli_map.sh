@@ -120,4 +120,10 @@ fails_cleanly "frame-rev too long" map "$tmp/ramp" --frame-rev 100
 fails_cleanly "tacholess without range" map "$tmp/ramp" --speed-from-vibration
 printf 'v\n10\nnan\n' >"$tmp/nan.csv"
 fails_cleanly "NaN speed" map "$tmp/ramp" --speed "$tmp/nan.csv"
+# the folder's speed.wav is read ahead with the signal (a second thread): cut short, it is still
+# refused in its turn, naming it
+cp -r "$tmp/ramp" "$tmp/ramp_cut"
+head -c 30000 "$tmp/ramp/speed.wav" >"$tmp/ramp_cut/speed.wav"
+fails_cleanly "folder speed cut" map "$tmp/ramp_cut"
+grep -qF "rebsim map: error: speed: $tmp/ramp_cut/speed.wav: truncated" "$tmp/e" || bad "folder speed cut: $(cat "$tmp/e")"
 exit $fail

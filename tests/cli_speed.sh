@@ -112,4 +112,10 @@ printf 'v\n1\n2\nnan\n3\n' >"$tmp/nan.csv"
 fails_cleanly "NaN sample" speed "$tmp/nan.csv" --fs 1000 --order 1 --rpm-range 100,200
 fails_cleanly "missing file" speed "$tmp/nothing.wav" --order 1 --rpm-range 100,200
 fails_cleanly "short true speed" speed "$tmp/ref" --rpm-range 500,1500 --true-speed "$tmp/nan.csv"
+# the folder's speed.wav (the truth) is read ahead with the signal (a second thread): cut short, it
+# is still refused in its turn, naming it
+cp -r "$tmp/ref" "$tmp/ref_cut"
+head -c 30000 "$tmp/ref/speed.wav" >"$tmp/ref_cut/speed.wav"
+fails_cleanly "folder truth cut" speed "$tmp/ref_cut" --rpm-range 500,1500
+grep -qF "rebsim speed: error: true speed: $tmp/ref_cut/speed.wav: truncated" "$tmp/e" || bad "folder truth cut: $(cat "$tmp/e")"
 exit $fail
