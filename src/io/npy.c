@@ -186,7 +186,7 @@ int reb__read_npy(const char *path, const reb_read_options *opt, double **x, siz
     double file_fs = 0;
     int has_time = 0;
     if (nch >= 2 && total >= 2) {
-        if (!(t = reb__malloc_array(total, sizeof *t))) {
+        if (!(t = reb__big_malloc_array(total, sizeof *t))) {
             rc = REB_ENOMEM;
             goto done;
         }
