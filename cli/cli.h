@@ -96,8 +96,9 @@ int cli_signal_read(reb_signal *out, const char *path, const reb_read_options *o
  * themselves otherwise. A read ahead that failed is not handed over: the command's own read fails
  * again, in its place, with its one-line message (so the checks, their order and every message are
  * those of the sequential run; the library's messages are thread-local). Only audio files
- * (libsndfile: its handles are independent) and t_s tables are read ahead; other kinds (MATLAB via
- * libmatio and HDF5, .npy, raw, text arrays) are read in turn by the command. Results are those of
+ * (libsndfile: its handles are independent) and t_s tables, regular files only, are read ahead;
+ * other kinds (MATLAB via libmatio and HDF5, .npy, raw, text arrays), pipes and devices are read in
+ * turn by the command. Results are those of
  * the sequential reads, bit for bit. */
 #define CLI_PREFETCH_MAX 8
 typedef struct {
@@ -120,8 +121,8 @@ typedef struct {
 
 void cli_prefetch_init(cli_prefetch *p);
 /* Queue path as a signal read with o (NULL: the defaults; o->fs_hz 0: at the file's rate, checked
- * when taken; the string o->variable is borrowed). path NULL, a kind other than audio, or a full
- * queue: nothing queued (the command reads it itself). */
+ * when taken; the string o->variable is borrowed). path NULL, a kind other than audio, no regular
+ * file, or a full queue: nothing queued (the command reads it itself). */
 void cli_prefetch_signal(cli_prefetch *p, const char *path, const reb_read_options *o);
 /* Queue path as a t_s table and, when signal_too and it is none, as a signal at the file's rate. */
 void cli_prefetch_times(cli_prefetch *p, const char *path, int signal_too);

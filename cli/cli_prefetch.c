@@ -9,6 +9,7 @@
 #include <signal.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 
 #include "rebsim/error.h"
 
@@ -23,9 +24,12 @@ static int is_audio(const char *path, const reb_read_options *o)
     return k == REB_FILE_SNDFILE;
 }
 
+/* A free item for path, or NULL: no path, a full queue, or no regular file (a pipe or a device
+ * read twice would not give the same bytes to the command's own read after a failed read ahead). */
 static cli_prefetch_item *queue(cli_prefetch *p, const char *path)
 {
-    if (!path || p->n == CLI_PREFETCH_MAX) return NULL;
+    struct stat st;
+    if (!path || p->n == CLI_PREFETCH_MAX || stat(path, &st) != 0 || !S_ISREG(st.st_mode)) return NULL;
     cli_prefetch_item *it = &p->item[p->n++];
     memset(it, 0, sizeof *it);
     it->path = path;
