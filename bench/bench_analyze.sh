@@ -52,12 +52,13 @@ print(" ".join("%d:%d:%d" % ((t["n"],) + ((3, 1) if t["what"] == "record" else (
       else (2, 1) if t["what"].startswith("angle") else (1, 0))) for t in s["transforms"]))' "$tmp/a$d/summary.json")
     rbest=""
     for i in 1 2 3; do
-        r=$("$raw" $specs | sed 's/.*reference \([0-9.]*\) s wall (CPU.*= \([0-9.]*\) s)/\1 \2/')
-        if [ -z "$rbest" ] || [ "$(echo "$r $rbest" | awk '{print ($1 < $3)}')" = 1 ]; then rbest="$r"; fi
+        # reference wall, its CPU, and the executions' CPU alone (for the floor), of the best run
+        r=$("$raw" $specs | sed 's/.*reference \([0-9.]*\) s wall (CPU [0-9.]* + \([0-9.]*\) = \([0-9.]*\) s)/\1 \3 \2/')
+        if [ -z "$rbest" ] || [ "$(echo "$r $rbest" | awk '{print ($1 < $4)}')" = 1 ]; then rbest="$r"; fi
     done
-    rw=${rbest% *} rc=${rbest#* }
+    set -- $rbest
+    rw=$1 rc=$2 ex=$3
     # the floor: the executions alone (CPU) over the cores, the result bytes written, the start
-    ex=$("$raw" $specs | sed 's/.*CPU \([0-9.]*\) + \([0-9.]*\) = .*/\2/')
     bytes=$(cat "$tmp/a$d"/* | wc -c)
     # a new file each time, renamed over the last one as rebsim renames results.h5 over the old one
     set -- $(best3 sh -c 'dd if=/dev/zero of="$1.new" bs=8M count="$2" 2>/dev/null && mv -f "$1.new" "$1"' sh "$tmp/floor" \

@@ -195,8 +195,11 @@ assert (f['signals'][:] == X).all() and list(f['examples']['example']) == list(r
 assert len(f['impacts']) == sum(int(n) for n in f['examples']['n_impacts'])
 ") > "$T/py.out" 2>&1 && ok "index.h5 joins the chunk files" || fail "index.h5: $(cat "$T/py.out")"
 else
-    [ "${REB_REQUIRE_ORACLES:-}" = 1 ] && fail "/usr/bin/python3 without h5py, and REB_REQUIRE_ORACLES=1 (make test installs it)"
-    echo "skip: python3-h5py cases (/usr/bin/python3 without h5py)"
+    if [ "${REB_REQUIRE_ORACLES:-}" = 1 ]; then
+        fail "/usr/bin/python3 without h5py, and REB_REQUIRE_ORACLES=1 (make test installs it)"
+    else
+        echo "skip: python3-h5py cases (/usr/bin/python3 without h5py)"
+    fi
 fi
 cp -r "$T/t1" "$T/c2"
 f="$T/c2/data-000003.h5"
