@@ -325,7 +325,7 @@ int reb_outset_add_writer(reb_outset *s, reb_writer **w, const char *filename, r
                           const char *name, double fs_hz, size_t n_channels);
 
 /* Add a small text file (csv, json, md) with the given NUL-terminated content, written now to a
- * temporary. Returns REB_OK, REB_EINVAL (filename), REB_EIO, REB_ENOMEM. */
+ * temporary (made durable at commit, with the set's other files). Returns REB_OK, REB_EINVAL (filename), REB_EIO, REB_ENOMEM. */
 int reb_outset_add_text(reb_outset *s, const char *filename, const char *content);
 
 /* Add a file of n bytes of any content (an image, a binary blob), copied now to a temporary:

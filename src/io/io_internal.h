@@ -54,6 +54,15 @@ int reb__file_write_new(const char *path, const void *data, size_t n, int *creat
 /* write(2) all n bytes (retrying short writes); REB_EIO naming path. */
 int reb__write_all(int fd, const void *data, size_t n, const char *path);
 
+/* Start the kernel's writeback of fd's dirty pages now, without waiting (Linux sync_file_range
+ * SYNC_FILE_RANGE_WRITE; elsewhere nothing). For large outputs that are fsynced at commit: the
+ * writeback then overlaps the rest of the run instead of all happening in the final fsync (and,
+ * on ext4, in the journal commit of the next small file's fsync). Never fails: errors are what the
+ * commit's fsync reports. */
+void reb__writeback_start(int fd);
+/* The same for a file by name (opened read-only for it); nothing when it cannot be opened. */
+void reb__writeback_path(const char *path);
+
 /* fsync(fd) then close(fd); REB_EIO naming path on failure (fd is closed in every case). */
 int reb__fsync_close(int fd, const char *path);
 

@@ -236,6 +236,23 @@ done:
     return rc;
 }
 
+/* The file's descriptor (HDF5's sec2 driver, the default) handed to the kernel for writeback after
+ * each table (reb__writeback_start): the large tables' pages are then written while the run goes
+ * on, not all at the commit's fsync. */
+static void reb__h5_writeback(reb_results *r)
+{
+    void *handle = NULL;
+    hid_t fapl = H5Fget_access_plist(r->h5);
+    if (fapl < 0) {
+        H5Eclear2(H5E_DEFAULT);
+        return;
+    }
+    if (H5Pget_driver(fapl) == H5FD_SEC2 && H5Fget_vfd_handle(r->h5, fapl, &handle) >= 0 && handle)
+        reb__writeback_start(*(int *)handle);
+    H5Pclose(fapl);
+    H5Eclear2(H5E_DEFAULT);
+}
+
 static int reb__h5_table(reb_results *r, const reb_results_table *t)
 {
     char path[1024], msg[400];
@@ -779,7 +796,10 @@ int reb_results_add_table(reb_results *r, const reb_results_table *t)
     reb__h5_quiet_begin(&q);
     reb__matio_init();
     switch (r->fmt) {
-    case REB_RESULTS_H5: rc = reb__h5_table(r, t); break;
+    case REB_RESULTS_H5:
+        rc = reb__h5_table(r, t);
+        if (rc == REB_OK) reb__h5_writeback(r);
+        break;
     case REB_RESULTS_MAT: rc = reb__mat_table(r, t, flat); break;
     case REB_RESULTS_NPY: rc = reb__npy_table(r, t, flat); break;
     case REB_RESULTS_CSV: rc = reb__csv_table(r, t, flat); break;

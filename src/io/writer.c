@@ -19,6 +19,8 @@
 #include "io/io_internal.h"
 
 #define REB__F32_BLOCK 2048 /* frames*channels converted per fwrite */
+/* Bytes a writer hands to the kernel between two writeback starts (reb__writeback_start). */
+#define REB__WRITEBACK_BYTES ((size_t)32 << 20)
 
 enum { REB__W_OPEN = 0, REB__W_FINISHED, REB__W_PUBLISHED, REB__W_FAILED };
 
@@ -34,6 +36,7 @@ struct reb_writer {
     size_t cap;          /* MAT: capacity of buf in values */
     unsigned char *fbuf; /* F32: conversion block */
     int state, in_set;
+    size_t unsynced;     /* bytes written since the last writeback start (estimate for CSV) */
     int err_code; /* the failure that made state FAILED, replayed by commit */
     char err_msg[256];
 };
@@ -392,6 +395,12 @@ int reb_writer_write(reb_writer *w, const double *x, size_t n_frames)
     }
     }
     w->frames += n_frames;
+    /* large outputs: let the kernel write them out while the run goes on, not all at the commit */
+    w->unsynced += nv * (w->fmt == REB_OUT_WAV || w->fmt == REB_OUT_F32 ? 4 : 8);
+    if (w->unsynced >= REB__WRITEBACK_BYTES && (w->fd >= 0 || w->fp)) {
+        reb__writeback_start(w->fd >= 0 ? w->fd : fileno(w->fp));
+        w->unsynced = 0;
+    }
     return REB_OK;
 }
 
@@ -657,13 +666,20 @@ int reb_outset_add_bytes(reb_outset *s, const char *filename, const void *data, 
     rc = reb__tmp_create(x->path, &x->tmp, &fd);
     if (rc == REB_OK) {
         rc = n ? reb__write_all(fd, data, n, x->path) : REB_OK;
-        if (rc)
-            close(fd);
-        else
-            rc = reb__fsync_close(fd, x->path);
+        if (rc == REB_OK) reb__writeback_start(fd);
+        if (close(fd) != 0 && rc == REB_OK) {
+            char eb[128];
+            rc = reb__error(REB_EIO, "cannot close '%s': %s", x->path, reb__strerror(errno, eb, sizeof eb));
+        }
     }
-    if (rc) reb__entry_drop_last(s);
-    return rc;
+    if (rc) {
+        reb__entry_drop_last(s);
+        return rc;
+    }
+    /* made durable by the commit, with the others (by name): one journal commit for all the set's
+     * small files instead of one each */
+    x->by_name = 1;
+    return REB_OK;
 }
 
 int reb_outset_add_text(reb_outset *s, const char *filename, const char *content)
@@ -717,6 +733,7 @@ int reb_outset_file_done(reb_outset *s, const char *filename)
     for (size_t i = 0; i < s->n; i++)
         if (s->e[i].by_name && strcmp(s->e[i].filename, filename) == 0) {
             s->e[i].pending = 0;
+            reb__writeback_path(s->e[i].tmp);
             return REB_OK;
         }
     return reb__error(REB_EINVAL, "output folder '%s': no file '%s' added with reb_outset_add_file", s->dir,
