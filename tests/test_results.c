@@ -12,6 +12,8 @@
 #include <cmocka.h>
 
 #include <dirent.h>
+#include <errno.h>
+#include <fcntl.h>
 #include <float.h>
 #include <hdf5.h>
 #include <jansson.h>
@@ -24,6 +26,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include "io/io_internal.h"
 #include "io/results_internal.h"
 #include "rebsim/io.h"
 #include "rebsim/results.h"
@@ -500,6 +503,108 @@ static void test_disk_errors(void **state)
     free(dir);
 }
 
+/* The large datasets of results.h5 are written directly (io_internal.h: reb__direct_pwrite), not
+ * through H5Dwrite: what HDF5 reads back is every value, bit for bit, also with a length that is
+ * no whole number of blocks, with an explicit axis, beside small tables written by HDF5. */
+static void test_h5_direct(void **state)
+{
+    (void)state;
+    char *dir = test_mkdtemp("resultsdio");
+    assert_non_null(dir);
+    const size_t n = 1234567; /* 9.4 MiB: more than one bounce chunk, a partial last block */
+    double *x = malloc(n * sizeof *x), *ax = malloc(n * sizeof *ax), *back = malloc(n * sizeof *back);
+    assert_non_null(x);
+    assert_non_null(ax);
+    assert_non_null(back);
+    for (size_t i = 0; i < n; i++) {
+        x[i] = sin(0.001 * (double)i) * 1.2345678901234 + 1e-300 * (double)(i % 7);
+        ax[i] = 0.5 * (double)i + 1e-9 * cos((double)i);
+    }
+    x[17] = NAN;
+    x[n - 1] = -INFINITY;
+    double small[3] = {1, 2, 3};
+    reb_results_column c = {"x", "V", x}, cs = {"s", "1", small};
+    reb_results_table big = {"g", "big", NULL, n, "t_s", "s", ax, 0, 0, 1, &c};
+    reb_results_table tiny = {NULL, "tiny", NULL, 3, NULL, NULL, NULL, 0, 0, 1, &cs};
+    reb_results_table big2 = {"g", "big2", NULL, n - 1, "t_s", "s", NULL, 0, 4e-5, 1, &c};
+    reb_outset *set;
+    reb_results *r;
+    assert_int_equal(reb_outset_create(&set, dir), REB_OK);
+    assert_int_equal(reb_results_create(&r, set, REB_RESULTS_H5, "res"), REB_OK);
+    assert_int_equal(reb_results_add_table(r, &big), REB_OK);
+    assert_int_equal(reb_results_add_table(r, &tiny), REB_OK);
+    assert_int_equal(reb_results_add_table(r, &big2), REB_OK);
+    assert_int_equal(reb_results_close(r), REB_OK);
+    reb_results_destroy(r);
+    assert_int_equal(reb_outset_commit(set), REB_OK);
+    reb_outset_destroy(set);
+    char path[4200];
+    snprintf(path, sizeof path, "%s/res.h5", dir);
+    hid_t f = H5Fopen(path, H5F_ACC_RDONLY, H5P_DEFAULT);
+    assert_true(f >= 0);
+    const char *names[] = {"g/big/x", "g/big/t_s", "g/big2/x", "tiny/s"};
+    const double *want[] = {x, ax, x, small};
+    const size_t len[] = {n, n, n - 1, 3};
+    for (int k = 0; k < 4; k++) {
+        hid_t d = H5Dopen2(f, names[k], H5P_DEFAULT);
+        assert_true(d >= 0);
+        hid_t sp = H5Dget_space(d);
+        hsize_t dim = 0;
+        assert_int_equal(H5Sget_simple_extent_dims(sp, &dim, NULL), 1);
+        assert_int_equal(dim, len[k]);
+        assert_true(H5Dread(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, back) >= 0);
+        assert_memory_equal(back, want[k], len[k] * sizeof *back);
+        if (len[k] > 1000) assert_int_equal(H5Dget_offset(d) % 4096, 0); /* aligned: written directly */
+        H5Sclose(sp);
+        H5Dclose(d);
+    }
+    H5Fclose(f);
+    free(x);
+    free(ax);
+    free(back);
+    test_rmtree(dir);
+    free(dir);
+}
+
+/* reb__direct_pwrite itself: the bytes at an aligned and at an unaligned offset (all through the
+ * page cache), and a direct write the kernel refuses (a misaligned bounce buffer: EINVAL) goes on
+ * through the page cache with the same bytes and stops using direct writes. */
+static void test_direct_pwrite(void **state)
+{
+    (void)state;
+    char *dir = test_mkdtemp("dpwrite");
+    assert_non_null(dir);
+    char path[4200];
+    snprintf(path, sizeof path, "%s/f", dir);
+    int fd = open(path, O_RDWR | O_CREAT | O_TRUNC, 0644);
+    assert_true(fd >= 0);
+    const size_t n = REB__DIRECT_CHUNK + 3 * REB__DIRECT_ALIGN + 77;
+    unsigned char *data = malloc(n), *back = malloc(n);
+    assert_non_null(data);
+    assert_non_null(back);
+    for (size_t i = 0; i < n; i++) data[i] = (unsigned char)(i * 2654435761u >> 13);
+    void *b = NULL;
+    assert_int_equal(posix_memalign(&b, REB__DIRECT_ALIGN, REB__DIRECT_CHUNK + REB__DIRECT_ALIGN), 0);
+    for (int pass = 0; pass < 2; pass++) {
+        reb__direct d = {reb__direct_open(path), fd, (unsigned char *)b + (pass ? 8 : 0)};
+        if (d.dfd < 0) printf("note: no O_DIRECT on this file system (errno %d): page cache only\n", errno);
+        const off_t off[2] = {(off_t)(4 * REB__DIRECT_ALIGN), (off_t)(4 * REB__DIRECT_ALIGN) + 100 + (off_t)n};
+        for (int k = 0; k < 2; k++) {
+            assert_int_equal(reb__direct_pwrite(&d, data, n, off[k]), 0);
+            assert_int_equal(pread(fd, back, n, off[k]), (ssize_t)n);
+            assert_memory_equal(back, data, n);
+        }
+        if (pass == 1) assert_int_equal(d.dfd, -1); /* refused once: not tried again */
+        if (d.dfd >= 0) close(d.dfd);
+    }
+    free(b);
+    close(fd);
+    free(data);
+    free(back);
+    test_rmtree(dir);
+    free(dir);
+}
+
 /* HDF5's automatic error printing: off during our calls, the caller's setting afterwards. */
 static herr_t my_printer(hid_t stack, void *data)
 {
@@ -542,7 +647,8 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_round_trip), cmocka_unit_test(test_mat73),
         cmocka_unit_test(test_bad_input),  cmocka_unit_test(test_disk_errors),
-        cmocka_unit_test(test_h5_error_printing),
+        cmocka_unit_test(test_h5_error_printing), cmocka_unit_test(test_h5_direct),
+        cmocka_unit_test(test_direct_pwrite),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -7,6 +7,7 @@
 #include <stddef.h>
 #include <stdint.h>
 #include <stdio.h>
+#include <sys/types.h>
 
 #include "rebsim/io.h"
 
@@ -62,6 +63,31 @@ int reb__write_all(int fd, const void *data, size_t n, const char *path);
 void reb__writeback_start(int fd);
 /* The same for a file by name (opened read-only for it); nothing when it cannot be opened. */
 void reb__writeback_path(const char *path);
+
+/* Direct writes of large arrays into a file another library manages (results.h5: HDF5 allocates
+ * the datasets, their bytes are written here). The page cache is bypassed (Linux O_DIRECT): on this
+ * project's VMs copying 1 GB into fresh page-cache pages costs 1.5-2 s of CPU on the writing thread,
+ * a direct write of the same bytes 0.4 s and about 0.8 s of waiting. dfd: the file opened with
+ * reb__direct_open (or -1: every write goes through fd); fd: the same file opened normally, for
+ * the unaligned head and tail bytes; bounce: REB__DIRECT_CHUNK bytes aligned to REB__DIRECT_ALIGN
+ * (O_DIRECT needs aligned memory, offsets and lengths). */
+#define REB__DIRECT_ALIGN ((size_t)4096)
+#define REB__DIRECT_CHUNK ((size_t)8 << 20)
+typedef struct {
+    int dfd, fd;
+    unsigned char *bounce;
+} reb__direct;
+/* open(path, O_WRONLY | O_DIRECT): the descriptor, or -1 (errno; no O_DIRECT on this system or
+ * file system). */
+int reb__direct_open(const char *path);
+/* Write n bytes of data at file offset off: whole aligned blocks directly (when off is aligned and
+ * d->dfd >= 0), the rest through d->fd. A file system that refuses a direct write with EINVAL
+ * makes d->dfd -1 (closed) and the write goes on through d->fd: the result is the same bytes.
+ * 0, or the errno of the failed write (no message set: the caller names the file). */
+int reb__direct_pwrite(reb__direct *d, const void *data, size_t n, off_t off);
+/* Close both descriptors (those >= 0) and free the bounce buffer; d is then unused (-1, NULL).
+ * 0, or the errno of a failed close. */
+int reb__direct_close(reb__direct *d);
 
 /* fsync(fd) then close(fd); REB_EIO naming path on failure (fd is closed in every case). */
 int reb__fsync_close(int fd, const char *path);

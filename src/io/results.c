@@ -12,6 +12,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <fcntl.h>
 #include <unistd.h>
 
 #include "core/error_internal.h"
@@ -28,6 +29,8 @@
 #define REB__MAT5_LIMIT ((size_t)INT32_MAX)
 #define REB__MAT5_MARGIN ((size_t)1 << 16)
 #define REB__MAT_HEADER "MATLAB 5.0 MAT-file, Created by: rebsim"
+/* Datasets of at least this many bytes are aligned in results.h5 and written directly. */
+#define REB__H5_DIRECT_MIN ((size_t)1 << 20)
 
 static const char *const reb__fmt_names[] = {"h5", "mat", "npy", "csv"};
 
@@ -47,6 +50,7 @@ struct reb_results {
     json_t *index; /* NPY: the tables of <stem>_index.json */
     /* H5 */
     hid_t h5;
+    reb__direct dio; /* large datasets' bytes written directly (dio.dfd < 0: through HDF5) */
     /* MAT */
     mat_t *mat;
     const char *mat_tmp; /* the set's temporary of <stem>.mat */
@@ -218,16 +222,31 @@ static hid_t reb__h5_group(hid_t file, const char *path)
     }
 }
 
-/* A float64 dataset [n] named name in g from x, with the attribute unit. */
-static int reb__h5_column(hid_t g, const char *name, const char *unit, const double *x, size_t n)
+/* A float64 dataset [n] named name in g from x, with the attribute unit: 0, -1 (HDF5 failed) or
+ * the errno of a failed direct write (> 0). A large one (REB__H5_DIRECT_MIN bytes, when the
+ * file takes direct writes and doubles are IEEE little-endian here) is a contiguous dataset
+ * allocated at once, without fill values, at an offset aligned by the file's H5Pset_alignment; its
+ * bytes are written there directly (reb__direct_pwrite), not through H5Dwrite and the page cache.
+ * The file is the same HDF5 file for any reader. */
+static int reb__h5_column(reb_results *r, hid_t g, const char *name, const char *unit, const double *x, size_t n)
 {
     hsize_t dim = (hsize_t)n;
     int rc = -1;
     hid_t s = H5Screate_simple(1, &dim, NULL), dcpl = reb__h5_plist_no_times(H5P_DATASET_CREATE), d = -1;
     if (s < 0 || dcpl < 0) goto done;
+    const int direct = r->dio.dfd >= 0 && n >= REB__H5_DIRECT_MIN / sizeof *x &&
+                       H5Tequal(H5T_NATIVE_DOUBLE, H5T_IEEE_F64LE) > 0;
+    if (direct && reb__h5_bad(H5Pset_layout(dcpl, H5D_CONTIGUOUS) < 0 ||
+                              H5Pset_alloc_time(dcpl, H5D_ALLOC_TIME_EARLY) < 0 ||
+                              H5Pset_fill_time(dcpl, H5D_FILL_TIME_NEVER) < 0))
+        goto done;
     d = H5Dcreate2(g, name, H5T_IEEE_F64LE, s, H5P_DEFAULT, dcpl, H5P_DEFAULT);
     if (reb__h5_bad(d < 0)) goto done;
-    if (reb__h5_bad(n > 0 && H5Dwrite(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, x) < 0)) goto done;
+    haddr_t off = direct ? H5Dget_offset(d) : HADDR_UNDEF;
+    if (off != HADDR_UNDEF && off <= (haddr_t)INT64_MAX) {
+        if ((rc = reb__direct_pwrite(&r->dio, x, n * sizeof *x, (off_t)off)) != 0) goto done;
+    } else if (reb__h5_bad(n > 0 && H5Dwrite(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, x) < 0))
+        goto done;
     rc = reb__h5_attr_string(d, "unit", unit);
 done:
     if (d >= 0 && reb__h5_bad(H5Dclose(d) < 0)) rc = -1;
@@ -265,23 +284,33 @@ static int reb__h5_table(reb_results *r, const reb_results_table *t)
     const char *names[64];
     const char **nm = t->n_columns <= 64 ? names : reb__malloc_array(t->n_columns, sizeof *nm);
     if (!nm) bad = 1;
+    int sys = 0; /* a direct write failed: its errno */
     for (size_t c = 0; !bad && c < t->n_columns; c++) {
         nm[c] = t->columns[c].name;
-        bad = reb__h5_column(g, t->columns[c].name, t->columns[c].unit, t->columns[c].x, t->n) < 0;
+        int cr = reb__h5_column(r, g, t->columns[c].name, t->columns[c].unit, t->columns[c].x, t->n);
+        bad = cr != 0;
+        sys = cr > 0 ? cr : 0;
     }
     if (!bad) bad = reb__h5_attr_strings(g, "columns", nm, t->n_columns) < 0;
     if (!bad && t->description) bad = reb__h5_attr_string(g, "description", t->description) < 0;
     if (!bad && t->axis_name) {
         bad = reb__h5_attr_string(g, "axis_name", t->axis_name) < 0 ||
               reb__h5_attr_string(g, "axis_unit", t->axis_unit) < 0;
-        if (!bad && t->axis)
-            bad = reb__h5_column(g, t->axis_name, t->axis_unit, t->axis, t->n) < 0;
-        else if (!bad)
+        if (!bad && t->axis) {
+            int cr = reb__h5_column(r, g, t->axis_name, t->axis_unit, t->axis, t->n);
+            bad = cr != 0;
+            sys = cr > 0 ? cr : 0;
+        } else if (!bad)
             bad = reb__h5_attr_double(g, "axis_start", t->axis_start) < 0 ||
                   reb__h5_attr_double(g, "axis_step", t->axis_step) < 0;
     }
     if (nm != names) free(nm);
     if (g >= 0 && reb__h5_bad(H5Gclose(g) < 0)) bad = 1;
+    if (sys) {
+        char eb[128];
+        return reb__error(REB_EIO, "cannot write table '%s' to '%s/%s': %s", path, reb_outset_dir(r->set),
+                          r->main_file, reb__strerror(sys, eb, sizeof eb));
+    }
     if (bad)
         return reb__error(REB_EIO, "cannot write table '%s' to '%s'%s", path, r->main_file,
                           reb__h5_message(msg, sizeof msg));
@@ -652,6 +681,7 @@ int reb_results_create(reb_results **out, reb_outset *set, reb_results_format f,
     r->fmt = f;
     r->set = set;
     r->h5 = H5I_INVALID_HID;
+    r->dio.dfd = r->dio.fd = -1;
     r->mat_limit = REB__MAT5_LIMIT;
     memcpy(r->stem, stem, len + 1);
     snprintf(r->main_file, sizeof r->main_file, "%s%s", stem,
@@ -666,13 +696,25 @@ int reb_results_create(reb_results **out, reb_outset *set, reb_results_format f,
         char msg[400];
         reb__h5_quiet q;
         reb__h5_quiet_begin(&q);
-        hid_t fcpl = reb__h5_plist_no_times(H5P_FILE_CREATE);
-        if (fcpl >= 0) r->h5 = H5Fcreate(tmp, H5F_ACC_TRUNC, fcpl, H5P_DEFAULT);
+        hid_t fcpl = reb__h5_plist_no_times(H5P_FILE_CREATE), fapl = H5Pcreate(H5P_FILE_ACCESS);
+        /* large datasets on block boundaries, for the direct writes (reb__h5_column) */
+        if (fcpl >= 0 && fapl >= 0 && H5Pset_alignment(fapl, REB__H5_DIRECT_MIN, REB__DIRECT_ALIGN) >= 0)
+            r->h5 = H5Fcreate(tmp, H5F_ACC_TRUNC, fcpl, fapl);
         reb__h5_bad(r->h5 < 0);
         if (fcpl >= 0) H5Pclose(fcpl);
+        if (fapl >= 0) H5Pclose(fapl);
         if (r->h5 < 0)
             rc = reb__error(REB_EINTERNAL, "HDF5 cannot create '%s'%s", tmp, reb__h5_message(msg, sizeof msg));
         reb__h5_quiet_end(&q);
+        /* a file system without direct writes (tmpfs, some network ones): every dataset via HDF5 */
+        if (rc == REB_OK && (r->dio.dfd = reb__direct_open(tmp)) >= 0) {
+            void *b = NULL;
+            r->dio.fd = open(tmp, O_WRONLY);
+            if (r->dio.fd < 0 || posix_memalign(&b, REB__DIRECT_ALIGN, REB__DIRECT_CHUNK) != 0)
+                (void)reb__direct_close(&r->dio);
+            else
+                r->dio.bounce = b;
+        }
     } else if (rc == REB_OK && f == REB_RESULTS_MAT) {
         reb__matio_init();
         r->mat_tmp = tmp;
@@ -901,7 +943,13 @@ int reb_results_close(reb_results *r)
         herr_t e = H5Fclose(r->h5);
         reb__h5_bad(e < 0);
         r->h5 = H5I_INVALID_HID;
-        if (e < 0) rc = reb__error(REB_EIO, "cannot finish '%s'%s", r->main_file, reb__h5_message(msg, sizeof msg));
+        int de = reb__direct_close(&r->dio);
+        if (e < 0) {
+            rc = reb__error(REB_EIO, "cannot finish '%s'%s", r->main_file, reb__h5_message(msg, sizeof msg));
+        } else if (de != 0) {
+            char eb[128];
+            rc = reb__error(REB_EIO, "cannot finish '%s': %s", r->main_file, reb__strerror(de, eb, sizeof eb));
+        }
         reb__h5_quiet_end(&q);
         break;
     }
@@ -969,6 +1017,7 @@ int reb_results_close(reb_results *r)
 void reb_results_destroy(reb_results *r)
 {
     if (!r) return;
+    (void)reb__direct_close(&r->dio);
     if (r->h5 >= 0) {
         reb__h5_quiet q;
         reb__h5_quiet_begin(&q);
