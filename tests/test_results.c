@@ -566,9 +566,10 @@ static void test_h5_direct(void **state)
     free(dir);
 }
 
-/* reb__direct_pwrite itself: the bytes at an aligned and at an unaligned offset (all through the
- * page cache), and a direct write the kernel refuses (a misaligned bounce buffer: EINVAL) goes on
- * through the page cache with the same bytes and stops using direct writes. */
+/* reb__direct_pwrite itself: the bytes at an aligned and at an unaligned offset, arrays larger
+ * than the ring (the caller waits for free slots), the data buffer reused at once; and a direct
+ * write the kernel refuses (slots off their alignment: EINVAL) goes on through the page cache
+ * with the same bytes and stops using direct writes. */
 static void test_direct_pwrite(void **state)
 {
     (void)state;
@@ -578,26 +579,35 @@ static void test_direct_pwrite(void **state)
     snprintf(path, sizeof path, "%s/f", dir);
     int fd = open(path, O_RDWR | O_CREAT | O_TRUNC, 0644);
     assert_true(fd >= 0);
-    const size_t n = REB__DIRECT_CHUNK + 3 * REB__DIRECT_ALIGN + 77;
+    const size_t n = 9 * REB__DIRECT_CHUNK + 3 * REB__DIRECT_ALIGN + 77; /* more than the 8-slot ring */
     unsigned char *data = malloc(n), *back = malloc(n);
     assert_non_null(data);
     assert_non_null(back);
-    for (size_t i = 0; i < n; i++) data[i] = (unsigned char)(i * 2654435761u >> 13);
-    void *b = NULL;
-    assert_int_equal(posix_memalign(&b, REB__DIRECT_ALIGN, REB__DIRECT_CHUNK + REB__DIRECT_ALIGN), 0);
     for (int pass = 0; pass < 2; pass++) {
-        reb__direct d = {reb__direct_open(path), fd, (unsigned char *)b + (pass ? 8 : 0)};
-        if (d.dfd < 0) printf("note: no O_DIRECT on this file system (errno %d): page cache only\n", errno);
+        reb__direct *d = NULL;
+        int e = reb__direct_create(&d, path);
+        if (e) { /* no O_DIRECT here: what results.c does then is plain HDF5 */
+            printf("note: no O_DIRECT on this file system (errno %d)\n", e);
+            break;
+        }
+        if (pass == 1) reb__direct_test_skew(d, 8);
         const off_t off[2] = {(off_t)(4 * REB__DIRECT_ALIGN), (off_t)(4 * REB__DIRECT_ALIGN) + 100 + (off_t)n};
         for (int k = 0; k < 2; k++) {
-            assert_int_equal(reb__direct_pwrite(&d, data, n, off[k]), 0);
-            assert_int_equal(pread(fd, back, n, off[k]), (ssize_t)n);
-            assert_memory_equal(back, data, n);
+            for (size_t i = 0; i < n; i++) data[i] = (unsigned char)((i + (size_t)k) * 2654435761u >> 13);
+            assert_int_equal(reb__direct_pwrite(d, data, n, off[k]), 0);
+            memset(data, 0xAB, n); /* the caller's buffer is free on return */
         }
-        if (pass == 1) assert_int_equal(d.dfd, -1); /* refused once: not tried again */
-        if (d.dfd >= 0) close(d.dfd);
+        assert_int_equal(reb__direct_drain(d), 0);
+        if (pass == 1) assert_int_equal(reb__direct_uses_odirect(d), 0); /* refused once: not again */
+        else assert_int_equal(reb__direct_uses_odirect(d), 1);
+        assert_int_equal(reb__direct_destroy(d), 0);
+        for (int k = 0; k < 2; k++) {
+            assert_int_equal(pread(fd, back, n, off[k]), (ssize_t)n);
+            for (size_t i = 0; i < n; i++)
+                if (back[i] != (unsigned char)((i + (size_t)k) * 2654435761u >> 13))
+                    fail_msg("pass %d, write %d: byte %zu differs", pass, k, i);
+        }
     }
-    free(b);
     close(fd);
     free(data);
     free(back);

@@ -66,28 +66,34 @@ void reb__writeback_path(const char *path);
 
 /* Direct writes of large arrays into a file another library manages (results.h5: HDF5 allocates
  * the datasets, their bytes are written here). The page cache is bypassed (Linux O_DIRECT): on this
- * project's VMs copying 1 GB into fresh page-cache pages costs 1.5-2 s of CPU on the writing thread,
- * a direct write of the same bytes 0.4 s and about 0.8 s of waiting. dfd: the file opened with
- * reb__direct_open (or -1: every write goes through fd); fd: the same file opened normally, for
- * the unaligned head and tail bytes; bounce: REB__DIRECT_CHUNK bytes aligned to REB__DIRECT_ALIGN
- * (O_DIRECT needs aligned memory, offsets and lengths). */
+ * project's VMs copying 1 GB into fresh page-cache pages costs the writing thread 1.5-2 s of CPU;
+ * direct writes of the same bytes cost little CPU and about 0.7 s of the disk's time, which a
+ * writer thread spends while the caller goes on: each array is copied into a ring of
+ * REB__DIRECT_SLOTS x REB__DIRECT_CHUNK bytes (64 MiB, huge pages, made at the first direct
+ * write), and the caller waits only when the ring is full. Functions returning int give 0 or an
+ * errno (no message set: the caller names the file). */
 #define REB__DIRECT_ALIGN ((size_t)4096)
 #define REB__DIRECT_CHUNK ((size_t)8 << 20)
-typedef struct {
-    int dfd, fd;
-    unsigned char *bounce;
-} reb__direct;
-/* open(path, O_WRONLY | O_DIRECT): the descriptor, or -1 (errno; no O_DIRECT on this system or
- * file system). */
-int reb__direct_open(const char *path);
-/* Write n bytes of data at file offset off: whole aligned blocks directly (when off is aligned and
- * d->dfd >= 0), the rest through d->fd. A file system that refuses a direct write with EINVAL
- * makes d->dfd -1 (closed) and the write goes on through d->fd: the result is the same bytes.
- * 0, or the errno of the failed write (no message set: the caller names the file). */
+typedef struct reb__direct reb__direct;
+/* The file path opened twice: with O_DIRECT and normally (for the unaligned bytes). An errno when
+ * either open fails (EINVAL: no O_DIRECT on this system or file system), *out NULL. */
+int reb__direct_create(reb__direct **out, const char *path);
+/* Queue the n bytes of data for file offset off: whole aligned blocks (when off is aligned) through
+ * the ring and the writer thread, the rest written through the page cache before returning. data
+ * may be reused on return. A file system that refuses a direct write with EINVAL gets that and
+ * every later block through the page cache: the same bytes. An earlier failure is returned
+ * again (and nothing written). */
 int reb__direct_pwrite(reb__direct *d, const void *data, size_t n, off_t off);
-/* Close both descriptors (those >= 0) and free the bounce buffer; d is then unused (-1, NULL).
- * 0, or the errno of a failed close. */
-int reb__direct_close(reb__direct *d);
+/* Wait until every queued block is written; the first failure's errno, or 0. NULL: 0. */
+int reb__direct_drain(reb__direct *d);
+/* 1 while blocks still go out with O_DIRECT (0 after a refusal). */
+int reb__direct_uses_odirect(reb__direct *d);
+/* Tests only, before the first write: the ring's slots `bytes` (< REB__DIRECT_ALIGN) off their
+ * alignment, so that the kernel refuses direct writes from them (EINVAL) and the fallback runs. */
+void reb__direct_test_skew(reb__direct *d, size_t bytes);
+/* Write what is queued, stop the thread, close both descriptors, free d (NULL accepted); the
+ * first failure's errno (a write or a close), or 0. */
+int reb__direct_destroy(reb__direct *d);
 
 /* fsync(fd) then close(fd); REB_EIO naming path on failure (fd is closed in every case). */
 int reb__fsync_close(int fd, const char *path);

@@ -50,7 +50,7 @@ struct reb_results {
     json_t *index; /* NPY: the tables of <stem>_index.json */
     /* H5 */
     hid_t h5;
-    reb__direct dio; /* large datasets' bytes written directly (dio.dfd < 0: through HDF5) */
+    reb__direct *dio; /* large datasets' bytes written directly (NULL: all through HDF5) */
     /* MAT */
     mat_t *mat;
     const char *mat_tmp; /* the set's temporary of <stem>.mat */
@@ -234,7 +234,7 @@ static int reb__h5_column(reb_results *r, hid_t g, const char *name, const char 
     int rc = -1;
     hid_t s = H5Screate_simple(1, &dim, NULL), dcpl = reb__h5_plist_no_times(H5P_DATASET_CREATE), d = -1;
     if (s < 0 || dcpl < 0) goto done;
-    const int direct = r->dio.dfd >= 0 && n >= REB__H5_DIRECT_MIN / sizeof *x &&
+    const int direct = r->dio && n >= REB__H5_DIRECT_MIN / sizeof *x &&
                        H5Tequal(H5T_NATIVE_DOUBLE, H5T_IEEE_F64LE) > 0;
     if (direct && reb__h5_bad(H5Pset_layout(dcpl, H5D_CONTIGUOUS) < 0 ||
                               H5Pset_alloc_time(dcpl, H5D_ALLOC_TIME_EARLY) < 0 ||
@@ -244,7 +244,7 @@ static int reb__h5_column(reb_results *r, hid_t g, const char *name, const char 
     if (reb__h5_bad(d < 0)) goto done;
     haddr_t off = direct ? H5Dget_offset(d) : HADDR_UNDEF;
     if (off != HADDR_UNDEF && off <= (haddr_t)INT64_MAX) {
-        if ((rc = reb__direct_pwrite(&r->dio, x, n * sizeof *x, (off_t)off)) != 0) goto done;
+        if ((rc = reb__direct_pwrite(r->dio, x, n * sizeof *x, (off_t)off)) != 0) goto done;
     } else if (reb__h5_bad(n > 0 && H5Dwrite(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, x) < 0))
         goto done;
     rc = reb__h5_attr_string(d, "unit", unit);
@@ -681,7 +681,6 @@ int reb_results_create(reb_results **out, reb_outset *set, reb_results_format f,
     r->fmt = f;
     r->set = set;
     r->h5 = H5I_INVALID_HID;
-    r->dio.dfd = r->dio.fd = -1;
     r->mat_limit = REB__MAT5_LIMIT;
     memcpy(r->stem, stem, len + 1);
     snprintf(r->main_file, sizeof r->main_file, "%s%s", stem,
@@ -706,15 +705,8 @@ int reb_results_create(reb_results **out, reb_outset *set, reb_results_format f,
         if (r->h5 < 0)
             rc = reb__error(REB_EINTERNAL, "HDF5 cannot create '%s'%s", tmp, reb__h5_message(msg, sizeof msg));
         reb__h5_quiet_end(&q);
-        /* a file system without direct writes (tmpfs, some network ones): every dataset via HDF5 */
-        if (rc == REB_OK && (r->dio.dfd = reb__direct_open(tmp)) >= 0) {
-            void *b = NULL;
-            r->dio.fd = open(tmp, O_WRONLY);
-            if (r->dio.fd < 0 || posix_memalign(&b, REB__DIRECT_ALIGN, REB__DIRECT_CHUNK) != 0)
-                (void)reb__direct_close(&r->dio);
-            else
-                r->dio.bounce = b;
-        }
+        /* a file system without direct writes (some network ones): every dataset through HDF5 */
+        if (rc == REB_OK) (void)reb__direct_create(&r->dio, tmp);
     } else if (rc == REB_OK && f == REB_RESULTS_MAT) {
         reb__matio_init();
         r->mat_tmp = tmp;
@@ -940,15 +932,20 @@ int reb_results_close(reb_results *r)
     case REB_RESULTS_H5: {
         reb__h5_quiet q;
         reb__h5_quiet_begin(&q);
+        /* the direct writes finished before HDF5 closes (and sets the file's size) */
+        int de = reb__direct_drain(r->dio);
         herr_t e = H5Fclose(r->h5);
         reb__h5_bad(e < 0);
         r->h5 = H5I_INVALID_HID;
-        int de = reb__direct_close(&r->dio);
+        int dc = reb__direct_destroy(r->dio);
+        r->dio = NULL;
+        if (!de) de = dc;
         if (e < 0) {
             rc = reb__error(REB_EIO, "cannot finish '%s'%s", r->main_file, reb__h5_message(msg, sizeof msg));
         } else if (de != 0) {
             char eb[128];
-            rc = reb__error(REB_EIO, "cannot finish '%s': %s", r->main_file, reb__strerror(de, eb, sizeof eb));
+            rc = reb__error(REB_EIO, "cannot write '%s/%s': %s", reb_outset_dir(r->set), r->main_file,
+                            reb__strerror(de, eb, sizeof eb));
         }
         reb__h5_quiet_end(&q);
         break;
@@ -1017,7 +1014,7 @@ int reb_results_close(reb_results *r)
 void reb_results_destroy(reb_results *r)
 {
     if (!r) return;
-    (void)reb__direct_close(&r->dio);
+    (void)reb__direct_destroy(r->dio);
     if (r->h5 >= 0) {
         reb__h5_quiet q;
         reb__h5_quiet_begin(&q);

@@ -5,10 +5,12 @@
 #endif
 #include <errno.h>
 #include <fcntl.h>
+#include <pthread.h>
 #include <stdlib.h>
 #include <string.h>
 #include <unistd.h>
 
+#include "core/bigmem.h"
 #include "io/io_internal.h"
 
 void reb__writeback_start(int fd)
@@ -30,17 +32,6 @@ void reb__writeback_path(const char *path)
     close(fd);
 }
 
-int reb__direct_open(const char *path)
-{
-#if defined(O_DIRECT)
-    return open(path, O_WRONLY | O_DIRECT);
-#else
-    (void)path;
-    errno = EINVAL;
-    return -1;
-#endif
-}
-
 /* pwrite all n bytes at off (retrying short writes); 0 or -1 with errno. */
 static int reb__pwrite_all(int fd, const unsigned char *p, size_t n, off_t off)
 {
@@ -58,35 +49,180 @@ static int reb__pwrite_all(int fd, const unsigned char *p, size_t n, off_t off)
     return 0;
 }
 
+/* ---- the writer thread ----
+ * A ring of REB__DIRECT_SLOTS chunks: the caller copies each chunk of an array into a free slot and
+ * queues it; the thread writes the queued slots in order (O_DIRECT, or through the page cache once
+ * the file system refused a direct write) and frees them. The caller waits only for a free slot,
+ * so an array of up to the ring's size is handed over at memcpy speed while the disk works on it
+ * during the computation that follows. The first failure is kept and reported by the next write,
+ * the drain or the close. */
+#define REB__DIRECT_SLOTS 8
+
+struct reb__direct {
+    int dfd, fd;
+    unsigned char *ring;         /* REB__DIRECT_SLOTS x REB__DIRECT_CHUNK, 2 MiB aligned */
+    size_t len[REB__DIRECT_SLOTS];
+    off_t off[REB__DIRECT_SLOTS];
+    size_t head, count;          /* next slot to write; slots queued */
+    int err;                     /* first errno of a failed write, 0 */
+    int stop;
+    pthread_t thread;
+    int started;
+    size_t skew;                 /* tests only: slots this many bytes off their alignment */
+    pthread_mutex_t mu;
+    pthread_cond_t cv;
+};
+
+static void *reb__direct_main(void *arg)
+{
+    reb__direct *d = arg;
+    pthread_mutex_lock(&d->mu);
+    for (;;) {
+        while (d->count == 0 && !d->stop) pthread_cond_wait(&d->cv, &d->mu);
+        if (d->count == 0) break;
+        const size_t s = d->head, len = d->len[s];
+        const off_t off = d->off[s];
+        const int dfd = d->dfd, fd = d->fd, failed = d->err != 0;
+        pthread_mutex_unlock(&d->mu);
+        const unsigned char *p = d->ring + s * REB__DIRECT_CHUNK + d->skew;
+        int e = 0, refused = 0;
+        if (!failed) {
+            if (dfd >= 0 && reb__pwrite_all(dfd, p, len, off) != 0) {
+                e = errno;
+                /* this file system takes no direct writes (or not at this alignment): the page cache */
+                if (e == EINVAL) refused = 1, e = 0;
+            }
+            if ((dfd < 0 || refused) && reb__pwrite_all(fd, p, len, off) != 0) e = errno;
+        }
+        pthread_mutex_lock(&d->mu);
+        if (refused && d->dfd >= 0) {
+            close(d->dfd);
+            d->dfd = -1;
+        }
+        if (e && !d->err) d->err = e;
+        d->head = (d->head + 1) % REB__DIRECT_SLOTS;
+        d->count--;
+        pthread_cond_broadcast(&d->cv);
+    }
+    pthread_mutex_unlock(&d->mu);
+    return NULL;
+}
+
+int reb__direct_create(reb__direct **out, const char *path)
+{
+    *out = NULL;
+#if defined(O_DIRECT)
+    reb__direct *d = calloc(1, sizeof *d);
+    if (!d) return ENOMEM;
+    d->dfd = open(path, O_WRONLY | O_DIRECT);
+    if (d->dfd < 0) {
+        int e = errno;
+        free(d);
+        return e ? e : EINVAL;
+    }
+    d->fd = open(path, O_WRONLY);
+    if (d->fd < 0) {
+        int e = errno;
+        close(d->dfd);
+        free(d);
+        return e;
+    }
+    pthread_mutex_init(&d->mu, NULL);
+    pthread_cond_init(&d->cv, NULL);
+    *out = d;
+    return 0;
+#else
+    (void)path;
+    return EINVAL;
+#endif
+}
+
+/* The ring and the thread, at the first direct write (small results never need them). */
+static int reb__direct_start(reb__direct *d)
+{
+    if (d->started) return 0;
+    d->ring = reb__big_alloc(REB__DIRECT_SLOTS * REB__DIRECT_CHUNK + REB__DIRECT_ALIGN);
+    if (!d->ring) return ENOMEM;
+    int e = pthread_create(&d->thread, NULL, reb__direct_main, d);
+    if (e) {
+        reb__big_free(d->ring);
+        d->ring = NULL;
+        return e;
+    }
+    d->started = 1;
+    return 0;
+}
+
 int reb__direct_pwrite(reb__direct *d, const void *data, size_t n, off_t off)
 {
     const unsigned char *p = data;
-    /* whole blocks through the bounce buffer without the page cache; the rest, or everything once
-     * the file system refused a direct write, through the page cache */
-    size_t whole = d->dfd >= 0 && off % (off_t)REB__DIRECT_ALIGN == 0 ? n / REB__DIRECT_ALIGN * REB__DIRECT_ALIGN : 0;
-    size_t done = 0;
-    while (done < whole) {
-        size_t k = whole - done < REB__DIRECT_CHUNK ? whole - done : REB__DIRECT_CHUNK;
-        memcpy(d->bounce, p + done, k);
-        if (reb__pwrite_all(d->dfd, d->bounce, k, off + (off_t)done) != 0) {
-            if (errno != EINVAL) return errno;
-            /* this file system takes no direct writes (or not at this alignment): stop using them */
-            close(d->dfd);
-            d->dfd = -1;
-            break;
-        }
+    int e = 0;
+    pthread_mutex_lock(&d->mu);
+    const int direct = d->dfd >= 0 && !d->err;
+    e = d->err;
+    pthread_mutex_unlock(&d->mu);
+    if (e) return e;
+    /* whole blocks through the ring; the rest through the page cache here */
+    size_t whole = direct && off % (off_t)REB__DIRECT_ALIGN == 0 ? n / REB__DIRECT_ALIGN * REB__DIRECT_ALIGN : 0;
+    if (whole && (e = reb__direct_start(d)) != 0) whole = 0; /* no ring: all through the page cache */
+    for (size_t done = 0; done < whole;) {
+        const size_t k = whole - done < REB__DIRECT_CHUNK ? whole - done : REB__DIRECT_CHUNK;
+        pthread_mutex_lock(&d->mu);
+        while (d->count == REB__DIRECT_SLOTS && !d->err) pthread_cond_wait(&d->cv, &d->mu);
+        e = d->err;
+        const size_t s = (d->head + d->count) % REB__DIRECT_SLOTS;
+        pthread_mutex_unlock(&d->mu);
+        if (e) return e;
+        memcpy(d->ring + s * REB__DIRECT_CHUNK + d->skew, p + done, k); /* the slot is ours until queued */
+        pthread_mutex_lock(&d->mu);
+        d->len[s] = k;
+        d->off[s] = off + (off_t)done;
+        d->count++;
+        pthread_cond_broadcast(&d->cv);
+        pthread_mutex_unlock(&d->mu);
         done += k;
     }
-    return reb__pwrite_all(d->fd, p + done, n - done, off + (off_t)done) != 0 ? errno : 0;
+    if (reb__pwrite_all(d->fd, p + whole, n - whole, off + (off_t)whole) != 0) return errno;
+    return 0;
 }
 
-int reb__direct_close(reb__direct *d)
+int reb__direct_drain(reb__direct *d)
 {
+    if (!d) return 0;
+    pthread_mutex_lock(&d->mu);
+    while (d->count > 0) pthread_cond_wait(&d->cv, &d->mu);
+    int e = d->err;
+    pthread_mutex_unlock(&d->mu);
+    return e;
+}
+
+void reb__direct_test_skew(reb__direct *d, size_t bytes) { d->skew = bytes < REB__DIRECT_ALIGN ? bytes : 0; }
+
+int reb__direct_uses_odirect(reb__direct *d)
+{
+    pthread_mutex_lock(&d->mu);
+    int on = d->dfd >= 0;
+    pthread_mutex_unlock(&d->mu);
+    return on;
+}
+
+int reb__direct_destroy(reb__direct *d)
+{
+    if (!d) return 0;
     int err = 0;
-    if (d->dfd >= 0 && close(d->dfd) != 0) err = errno;
+    if (d->started) {
+        pthread_mutex_lock(&d->mu);
+        d->stop = 1;
+        pthread_cond_broadcast(&d->cv);
+        pthread_mutex_unlock(&d->mu);
+        pthread_join(d->thread, NULL); /* it writes what is queued first */
+    }
+    err = d->err;
+    if (d->dfd >= 0 && close(d->dfd) != 0 && !err) err = errno;
     if (d->fd >= 0 && close(d->fd) != 0 && !err) err = errno;
-    free(d->bounce);
-    d->dfd = d->fd = -1;
-    d->bounce = NULL;
+    reb__big_free(d->ring);
+    pthread_cond_destroy(&d->cv);
+    pthread_mutex_destroy(&d->mu);
+    free(d);
     return err;
 }
