@@ -317,6 +317,24 @@ static void assert_blocks_recomputed(const reb_filter *f, const reb__ckpt *ck, c
     }
 }
 
+/* The same with the full blocks recomputed `lanes` at a time (reb__filtfilt_blocks); u: scratch of
+ * REB__LANES x REB__FBLK. */
+static void assert_blocks_in_lanes(const reb_filter *f, const reb__ckpt *ck, const double *x, const double *y,
+                                   size_t n, double *u, int lanes)
+{
+    const size_t full = n / REB__FBLK;
+    for (size_t b = 0; b < full; b += (size_t)lanes) {
+        double *ub[REB__LANES];
+        const int m = full - b < (size_t)lanes ? (int)(full - b) : lanes;
+        for (int l = 0; l < m; l++) {
+            ub[l] = u + (size_t)l * REB__FBLK;
+            memcpy(ub[l], x + (b + (size_t)l) * REB__FBLK, REB__FBLK * sizeof *u);
+        }
+        reb__filtfilt_blocks(f, ck, b, ub, REB__FBLK, m);
+        for (int l = 0; l < m; l++) assert_memory_equal(ub[l], y + (b + (size_t)l) * REB__FBLK, REB__FBLK * sizeof *u);
+    }
+}
+
 /* Segmented passes (envelope.c): a record of 2^19 samples or more runs in segments of 2^18 with
  * warmed-up states. Against the same filter run as one recursion: equal to rounding, i.e. apart by
  * at most twice what a change of the input by one ulp per sample does to the one recursion (the
@@ -330,13 +348,16 @@ static void test_filtfilt_segments(void **state)
     (void)state;
     const size_t n = 5 * ((size_t)1 << 18) + 54321, nb = (n + REB__FBLK - 1) / REB__FBLK;
     double *x = test_calloc_d(n), *y1 = test_calloc_d(n), *y2 = test_calloc_d(n), *y3 = test_calloc_d(n),
-           *u = test_calloc_d(REB__FBLK);
+           *u = test_calloc_d(REB__LANES * REB__FBLK);
     for (size_t i = 0; i < n; i++)
         x[i] = 1000.0 * sin(0.00123 * (double)i) + sin(1.3 * (double)i) + 0.3 * cos(2.7 * (double)i) +
                0.01 * (double)(i % 11);
-    reb__fstate *fw = calloc(nb, sizeof *fw), *bw = calloc(nb, sizeof *bw);
+    reb__fstate *fw = calloc(nb, sizeof *fw), *bw = calloc(nb, sizeof *bw), *fw2 = calloc(nb, sizeof *fw2),
+                *bw2 = calloc(nb, sizeof *bw2);
     assert_non_null(fw);
     assert_non_null(bw);
+    assert_non_null(fw2);
+    assert_non_null(bw2);
     reb__ckpt ck = {REB__FBLK, fw, bw};
     const struct {
         reb_filter_kind kind;
@@ -372,15 +393,85 @@ static void test_filtfilt_segments(void **state)
                       c, diff / range, ulp / range, range);
         assert_true(diff <= 2.0 * ulp);
         assert_blocks_recomputed(f, &ck, x, y2, n, u);
+        /* Segments side by side in 1 .. REB__LANES lanes (groups 4 + 1, 3 + 2, 2 + 2 + 1, alone):
+         * the same bits and the same checkpoints, on one and two threads. */
+        memcpy(fw2, fw, nb * sizeof *fw);
+        memcpy(bw2, bw, nb * sizeof *bw);
+        for (int lanes = 1; lanes <= REB__LANES; lanes++) {
+            reb__filter_set_lanes(f, lanes);
+            memset(fw, 0, nb * sizeof *fw);
+            memset(bw, 0, nb * sizeof *bw);
+            assert_int_equal(reb__filtfilt_run(f, x, y3, n, (unsigned)(1 + lanes % 2), &ck), REB_OK);
+            assert_memory_equal(y2, y3, n * sizeof *y2);
+            assert_memory_equal(fw, fw2, nb * sizeof *fw);
+            assert_memory_equal(bw, bw2, nb * sizeof *bw);
+            assert_blocks_in_lanes(f, &ck, x, y2, n, u, lanes);
+        }
         reb_filter_destroy(f);
     }
     free(fw);
     free(bw);
+    free(fw2);
+    free(bw2);
     free(x);
     free(y1);
     free(y2);
     free(y3);
     free(u);
+}
+
+/* The lanes of envelope.c (reb__filter_span_lanes) against each lane alone (reb__filter_span): the
+ * same output and final states bit for bit, for orders 1 .. 16 (odd: a first-order section, alone
+ * in its sweep), high-pass and low-pass, 1 .. REB__LANES lanes, lengths 1 .. 1000, forward and
+ * backward, apart and in place, each lane with its own input and starting states. */
+static void test_filter_lanes(void **state)
+{
+    (void)state;
+    enum { N = 1000 };
+    const size_t lens[4] = {1, 2, 37, N};
+    double *x = test_calloc_d(REB__LANES * N), *ref = test_calloc_d(REB__LANES * N), *y = test_calloc_d(REB__LANES * N);
+    for (size_t i = 0; i < REB__LANES * N; i++)
+        x[i] = sin(0.0123 * (double)i) + 0.3 * cos(1.7 * (double)i) + 1e-3 * (double)(i % 17) - 0.5 * (double)(i / N);
+    int cases = 0;
+    for (int order = 1; order <= 16; order++)
+        for (int kind = 0; kind < 2; kind++) {
+            reb_filter *f = NULL;
+            assert_int_equal(reb_filter_create(&f, kind ? REB_FILTER_LOWPASS : REB_FILTER_HIGHPASS, order,
+                                               kind ? 500.0 : 2000.0, 25000.0, N),
+                             REB_OK);
+            for (int lanes = 1; lanes <= REB__LANES; lanes++)
+                for (int li = 0; li < 4; li++)
+                    for (int back = 0; back < 2; back++)
+                        for (int inplace = 0; inplace < 2; inplace++) {
+                            const size_t len = lens[li];
+                            double z0[REB__LANES][REB__FSEC][2], z1[REB__LANES][REB__FSEC][2], (*zl[REB__LANES])[2];
+                            const double *in[REB__LANES];
+                            double *out[REB__LANES];
+                            for (int l = 0; l < REB__LANES; l++)
+                                for (int s = 0; s < REB__FSEC; s++)
+                                    for (int c = 0; c < 2; c++)
+                                        z0[l][s][c] = z1[l][s][c] = 0.1 * (l + 1) * sin(1.0 + s + 0.5 * c + order);
+                            for (int l = 0; l < lanes; l++) {
+                                const double *xl = x + (size_t)l * N;
+                                reb__filter_span(f, z0[l], xl, ref + (size_t)l * N, len, back);
+                                zl[l] = z1[l];
+                                out[l] = y + (size_t)l * N;
+                                if (inplace) memcpy(out[l], xl, len * sizeof *xl);
+                                in[l] = inplace ? out[l] : xl;
+                            }
+                            for (int l = lanes; l < REB__LANES; l++) zl[l] = z1[l];
+                            reb__filter_span_lanes(f, zl, in, out, len, back, lanes);
+                            for (int l = 0; l < lanes; l++)
+                                assert_memory_equal(out[l], ref + (size_t)l * N, len * sizeof *y);
+                            assert_memory_equal(z0, z1, sizeof z0); /* lanes beyond `lanes` untouched too */
+                            cases++;
+                        }
+            reb_filter_destroy(f);
+        }
+    print_message("%d lane cases bit for bit equal to the lanes alone\n", cases);
+    free(x);
+    free(ref);
+    free(y);
 }
 
 /* The pass machinery of the pipeline (analysis_internal.h): two threads give the same bits as one,
@@ -489,6 +580,7 @@ int main(void)
         cmocka_unit_test(test_edge_at_impact),
         cmocka_unit_test(test_filtfilt_threads_and_blocks),
         cmocka_unit_test(test_filtfilt_segments),
+        cmocka_unit_test(test_filter_lanes),
         cmocka_unit_test(test_invalid),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

@@ -67,9 +67,33 @@ int reb__filtfilt_run(reb_filter *f, const double *x, double *y, size_t n, unsig
  * only read). */
 void reb__filtfilt_block(const reb_filter *f, const reb__ckpt *ck, size_t b, double *u, size_t len);
 
+/* Independent spans filtered side by side ("lanes", envelope.c): up to REB__LANES of them at once. */
+#define REB__LANES 4
+
+/* reb__filtfilt_block on blocks b .. b + lanes - 1 at once, all of len samples, block b + l in u[l]
+ * (in place; 1 <= lanes <= REB__LANES): every block bit for bit what reb__filtfilt_block gives. */
+void reb__filtfilt_blocks(const reb_filter *f, const reb__ckpt *ck, size_t b, double *const *u, size_t len,
+                          int lanes);
+
+/* Sections s0 .. s1 - 1 of the cascade (the states z[s0 .. s1 - 1]) run over one span: in[len] into
+ * out[len] (in == out allowed), backward from the last sample when backward != 0. Tests: the
+ * reference of the lanes. */
+void reb__filter_span(const reb_filter *f, double (*z)[2], const double *in, double *out, size_t len, int backward);
+
+/* The same over lanes 0 .. lanes - 1 (1 <= lanes <= REB__LANES), lane l with its states z[l], input
+ * in[l] and output out[l] (in[l] == out[l] allowed), every lane len samples: each lane bit for bit
+ * (outputs and final states) what reb__filter_span does on it alone. */
+void reb__filter_span_lanes(const reb_filter *f, double (*const *z)[2], const double *const *in, double *const *out,
+                            size_t len, int backward, int lanes);
+
 /* Tests: on = 0 runs every record as one recursion (the reference of the segmented passes); on = 1
  * restores the segments (when the filter has them: a record length of 2^19 or more planned). */
 void reb__filter_set_segments(reb_filter *f, int on);
+
+/* Tests and benchmarks: at most `lanes` (clamped to 1 .. REB__LANES; default REB__LANES) segments
+ * of a segmented pass side by side; 1 = each segment alone (the reference of the lanes). The
+ * result is the same bits at any value. */
+void reb__filter_set_lanes(reb_filter *f, int lanes);
 
 /* Use an even (mirror) end extension, x[-i] = x[i], in reb_filter_filtfilt instead of the odd one:
  * for the envelope low-pass, whose input is a non-negative level (envelope.h). */

@@ -37,6 +37,7 @@ struct reb_filter {
     double *tail;              /* [pad] the right extension, then its forward-pass outputs */
     size_t seg, warm;          /* segmented passes (reb__filtfilt_run): segment length, warm-up; seg 0 = off */
     double *save;              /* [segments of n_max x warm] the warm-up samples of each segment */
+    int lanes;                 /* segments side by side per work item (1 .. REB__LANES), see reb__seg_run */
 };
 
 /* ---- Butterworth design: analog prototype -> prewarp -> bilinear transform ---- */
@@ -154,6 +155,7 @@ int reb_filter_create(reb_filter **out, reb_filter_kind kind, int order, double 
     f->fc_hz = fc_hz;
     f->fs_hz = fs_hz;
     f->n_max = n_max;
+    f->lanes = REB__LANES;
     /* Extension long enough for the start-up transient to die out: four cut-off periods. */
     double p4 = ceil(4.0 * fs_hz / fc_hz);
     f->pad = (size_t)fmax(3.0 * (order + 1), p4);
@@ -256,6 +258,117 @@ static void reb__sec_span(const reb_filter *f, double (*z)[2], int s0, int s1, c
     }
 }
 
+/* ---- lanes: the same sections over up to REB__LANES independent spans at once ----
+ * One section's recursion is a chain of dependent multiplies and adds (some 16 cycles a sample),
+ * so a single span leaves most of the processor idle. Spans that do not depend on each other
+ * (segments of a segmented pass, blocks recomputed from their checkpoints) can run side by side:
+ * lane l has its own states z[l], input in[l] and output out[l] (in[l] == out[l] allowed), all
+ * lanes the same length. Each lane does exactly the arithmetic of reb__sec_span in the same order
+ * (the vector operations below are the element-wise IEEE operations of REB__SEC_STEP; no FP
+ * contraction: -std=c11, and the baseline x86-64 has no FMA), so every lane's output and states
+ * are bit for bit those of reb__sec_span on that span alone (test_envelope, test_filter_lanes). */
+#if defined(__GNUC__) || defined(__clang__)
+typedef double reb__v2 __attribute__((vector_size(16))); /* two lanes in one SSE2 register */
+
+/* Lanes l and l + 1 as register pair P (the states in registers: the chains never pass through
+ * memory). REB__PAIR_IN declares P's states of sections s and t, its inputs and outputs. */
+#define REB__PAIR_IN(P, l)                                                                                 \
+    reb__v2 z0##P = {z[l][s][0], z[l + 1][s][0]}, z1##P = {z[l][s][1], z[l + 1][s][1]};                    \
+    reb__v2 w0##P = {z[l][t][0], z[l + 1][t][0]}, w1##P = {z[l][t][1], z[l + 1][t][1]};                    \
+    const double *i0##P = s == s0 ? in[l] : out[l], *i1##P = s == s0 ? in[l + 1] : out[l + 1];             \
+    double *o0##P = out[l], *o1##P = out[l + 1];
+/* Both sections of the sweep on sample i of pair P. */
+#define REB__PAIR_TWO(P, l)                                                                                \
+    {                                                                                                      \
+        const reb__v2 x = {i0##P[i], i1##P[i]};                                                            \
+        reb__v2 y, v;                                                                                      \
+        REB__SEC_STEP(x, y, b0, b1, b2, a1, a2, z0##P, z1##P);                                             \
+        REB__SEC_STEP(y, v, c0, c1, c2, e1, e2, w0##P, w1##P);                                             \
+        o0##P[i] = v[0];                                                                                   \
+        o1##P[i] = v[1];                                                                                   \
+    }
+#define REB__PAIR_ONE(P, l)                                                                                \
+    {                                                                                                      \
+        const reb__v2 x = {i0##P[i], i1##P[i]};                                                            \
+        reb__v2 y;                                                                                         \
+        REB__SEC_STEP(x, y, b0, b1, b2, a1, a2, z0##P, z1##P);                                             \
+        o0##P[i] = y[0];                                                                                   \
+        o1##P[i] = y[1];                                                                                   \
+    }
+#define REB__PAIR_OUT(P, l)                                                                                \
+    z[l][s][0] = z0##P[0], z[l + 1][s][0] = z0##P[1], z[l][s][1] = z1##P[0], z[l + 1][s][1] = z1##P[1];    \
+    if (t != s)                                                                                            \
+        z[l][t][0] = w0##P[0], z[l + 1][t][0] = w0##P[1], z[l][t][1] = w1##P[0], z[l + 1][t][1] = w1##P[1];
+#define REB__PAIRS_1(X) X(A, 0)
+#define REB__PAIRS_2(X) X(A, 0) X(B, 2)
+/* All sections over the lanes of PAIRS, two sections per sweep (on the same sample: the lanes
+ * give the overlap). */
+#define REB__LANES_BODY(PAIRS)                                                                             \
+    const ptrdiff_t d = backward ? -1 : 1;                                                                 \
+    const size_t first = backward ? len - 1 : 0;                                                           \
+    const int s0 = 0, s1 = f->n_sec;                                                                       \
+    for (int s = s0; s < s1; s += 2) {                                                                     \
+        const int t = s + 1 < s1 ? s + 1 : s; /* the second section of the sweep (t == s: none) */         \
+        const reb__v2 b0 = {f->b[s][0], f->b[s][0]}, b1 = {f->b[s][1], f->b[s][1]};                        \
+        const reb__v2 b2 = {f->b[s][2], f->b[s][2]}, a1 = {f->a[s][1], f->a[s][1]};                        \
+        const reb__v2 a2 = {f->a[s][2], f->a[s][2]}, c0 = {f->b[t][0], f->b[t][0]};                        \
+        const reb__v2 c1 = {f->b[t][1], f->b[t][1]}, c2 = {f->b[t][2], f->b[t][2]};                        \
+        const reb__v2 e1 = {f->a[t][1], f->a[t][1]}, e2 = {f->a[t][2], f->a[t][2]};                        \
+        PAIRS(REB__PAIR_IN)                                                                                \
+        size_t i = first;                                                                                  \
+        if (t != s)                                                                                        \
+            for (size_t k = 0; k < len; k++, i = (size_t)((ptrdiff_t)i + d)) {                             \
+                PAIRS(REB__PAIR_TWO)                                                                       \
+            }                                                                                              \
+        else                                                                                               \
+            for (size_t k = 0; k < len; k++, i = (size_t)((ptrdiff_t)i + d)) {                             \
+                PAIRS(REB__PAIR_ONE)                                                                       \
+            }                                                                                              \
+        PAIRS(REB__PAIR_OUT)                                                                               \
+    }
+
+/* All sections over lanes 0, 1 (reb__sec_span_v2) or 0 .. 3 (reb__sec_span_v4); len >= 1. */
+static void reb__sec_span_v2(const reb_filter *f, double (*const *z)[2], const double *const *in,
+                             double *const *out, size_t len, int backward)
+{
+    REB__LANES_BODY(REB__PAIRS_1)
+}
+
+static void reb__sec_span_v4(const reb_filter *f, double (*const *z)[2], const double *const *in,
+                             double *const *out, size_t len, int backward)
+{
+    REB__LANES_BODY(REB__PAIRS_2)
+}
+#endif
+
+/* All sections over lanes 0 .. L - 1 (1 <= L <= REB__LANES): as reb__sec_span on each lane alone. */
+static void reb__sec_span_lanes(const reb_filter *f, double (*const *z)[2], const double *const *in,
+                                double *const *out, size_t len, int backward, int L)
+{
+    if (len == 0) return;
+    int l = 0;
+#if defined(__GNUC__) || defined(__clang__)
+    if (L == 4) {
+        reb__sec_span_v4(f, z, in, out, len, backward);
+        return;
+    }
+    for (; l + 2 <= L; l += 2) reb__sec_span_v2(f, z + l, in + l, out + l, len, backward);
+#endif
+    for (; l < L; l++) reb__sec_span(f, z[l], 0, f->n_sec, in[l], out[l], len, backward);
+}
+
+void reb__filter_span(const reb_filter *f, double (*z)[2], const double *in, double *out, size_t len, int backward)
+{
+    reb__sec_span(f, z, 0, f->n_sec, in, out, len, backward);
+}
+
+void reb__filter_span_lanes(const reb_filter *f, double (*const *z)[2], const double *const *in, double *const *out,
+                            size_t len, int backward, int lanes)
+{
+    assert(lanes >= 1 && lanes <= REB__LANES);
+    reb__sec_span_lanes(f, z, in, out, len, backward, lanes);
+}
+
 static int reb__filter_check(const reb_filter *f, size_t n)
 {
     if (n == 0) return reb__error(REB_EINVAL, "filter: empty record");
@@ -352,10 +465,13 @@ static int reb__pass_exec(reb__pass *P, unsigned threads, reb__progress *prog)
     return reb__par_two(threads, reb__pass_run, &A, reb__pass_run, &B);
 }
 
-/* One segment of a segmented pass (see "segmented passes" above): forward, the left extension
- * (segment 0) or the warm-up samples before it, its blocks, the right extension (the last
- * segment); backward, mirrored: the right extension's outputs (the last segment) or the warm-up
- * outputs after it, then its blocks from the last. Checkpoints as in reb__pass_run. */
+/* Segments of a segmented pass (see "segmented passes" above), up to REB__LANES of them per work
+ * item, side by side in lanes over their first REB__FSEG samples (blocks of blk, all segments
+ * aligned), each lane with its own prologue and epilogue alone. Forward: the left extension
+ * (segment 0) or the warm-up samples before the segment, its blocks, then (the last segment) its
+ * remaining blocks and the right extension; backward, mirrored: the right extension's outputs and
+ * the remaining blocks from the last (the last segment) or the warm-up outputs after the segment,
+ * then its blocks from the last. Checkpoints as in reb__pass_run, per segment. */
 typedef struct {
     reb_filter *f;
     const double *in;  /* forward: the record's input; backward: the forward outputs (== out) */
@@ -363,17 +479,36 @@ typedef struct {
     size_t n, p, nseg, blk;
     int backward;
     const reb__ckpt *ck;
+    size_t lanes;      /* segments per work item: item g holds segments g lanes .. (g + 1) lanes - 1 */
 } reb__segjob;
 
-static int reb__seg_run(void *ctx, size_t k, unsigned worker)
+/* Segment k's blocks j0 .. j1 - 1 (multiples of blk, j1 <= n) alone, in the pass's direction. */
+static void reb__seg_blocks(const reb__segjob *J, double (*z)[2], size_t j0, size_t j1)
 {
-    (void)worker;
-    const reb__segjob *J = ctx;
-    reb_filter *f = J->f;
-    const size_t G = f->seg, W = f->warm, j0 = k * G, j1 = k + 1 == J->nseg ? J->n : j0 + G, blk = J->blk;
-    const int last = k + 1 == J->nseg;
-    double *w = f->save + k * W, z[REB__MAX_SEC][2];
+    const reb_filter *f = J->f;
+    const size_t blk = J->blk;
     if (!J->backward) {
+        for (size_t j = j0; j < j1; j += blk) {
+            if (J->ck) memcpy(J->ck->fwd[j / blk].z, z, sizeof J->ck->fwd[0].z);
+            reb__sec_span(f, z, 0, f->n_sec, J->in + j, J->out + j, j + blk < j1 ? blk : j1 - j, 0);
+        }
+        return;
+    }
+    for (size_t b = (j1 + blk - 1) / blk; b-- > j0 / blk;) {
+        const size_t s0 = b * blk;
+        if (J->ck) memcpy(J->ck->bwd[b].z, z, sizeof J->ck->bwd[0].z);
+        reb__sec_span(f, z, 0, f->n_sec, J->out + s0, J->out + s0, s0 + blk < j1 ? blk : j1 - s0, 1);
+    }
+}
+
+/* What segment k runs alone before its lanes part (pro = 1) or after it (pro = 0). */
+static void reb__seg_alone(const reb__segjob *J, size_t k, double (*z)[2], int pro)
+{
+    reb_filter *f = J->f;
+    const size_t G = f->seg, W = f->warm, end = (k + 1) * G;
+    const int last = k + 1 == J->nseg;
+    double *w = f->save + k * W;
+    if (!J->backward && pro) {
         if (k == 0) {
             reb__filter_settle_into(f, z, J->p ? f->lead[0] : J->in[0]);
             reb__sec_span(f, z, 0, f->n_sec, f->lead, f->lead, J->p, 0);
@@ -381,25 +516,43 @@ static int reb__seg_run(void *ctx, size_t k, unsigned worker)
             reb__filter_settle_into(f, z, w[0]);
             reb__sec_span(f, z, 0, f->n_sec, w, w, W, 0);
         }
-        for (size_t j = j0; j < j1; j += blk) {
-            if (J->ck) memcpy(J->ck->fwd[j / blk].z, z, sizeof z);
-            reb__sec_span(f, z, 0, f->n_sec, J->in + j, J->out + j, j + blk < j1 ? blk : j1 - j, 0);
-        }
-        if (last) reb__sec_span(f, z, 0, f->n_sec, f->tail, f->tail, J->p, 0);
-        return REB_OK;
-    }
-    if (last) {
+    } else if (!J->backward && last) {
+        reb__seg_blocks(J, z, end, J->n);
+        reb__sec_span(f, z, 0, f->n_sec, f->tail, f->tail, J->p, 0);
+    } else if (J->backward && pro && last) {
         reb__filter_settle_into(f, z, J->p ? f->tail[J->p - 1] : J->out[J->n - 1]);
         reb__sec_span(f, z, 0, f->n_sec, f->tail, f->tail, J->p, 1);
-    } else {
+        reb__seg_blocks(J, z, end, J->n);
+    } else if (J->backward && pro) {
         reb__filter_settle_into(f, z, w[W - 1]);
         reb__sec_span(f, z, 0, f->n_sec, w, w, W, 1);
     }
-    for (size_t b = (j1 + blk - 1) / blk; b-- > j0 / blk;) {
-        const size_t s0 = b * blk;
-        if (J->ck) memcpy(J->ck->bwd[b].z, z, sizeof z);
-        reb__sec_span(f, z, 0, f->n_sec, J->out + s0, J->out + s0, s0 + blk < j1 ? blk : j1 - s0, 1);
+}
+
+static int reb__seg_run(void *ctx, size_t g, unsigned worker)
+{
+    (void)worker;
+    const reb__segjob *J = ctx;
+    const reb_filter *f = J->f;
+    const size_t G = f->seg, blk = J->blk, nb = G / blk, k0 = g * J->lanes;
+    const int L = (int)(k0 + J->lanes <= J->nseg ? J->lanes : J->nseg - k0);
+    double z[REB__LANES][REB__MAX_SEC][2], (*zl[REB__LANES])[2];
+    const double *in[REB__LANES];
+    double *out[REB__LANES];
+    memset(z, 0, sizeof z); /* the sections beyond n_sec: defined zeros in the checkpoints */
+    for (int l = 0; l < REB__LANES; l++) zl[l] = z[l];
+    for (int l = 0; l < L; l++) reb__seg_alone(J, k0 + (size_t)l, z[l], 1);
+    for (size_t c = 0; c < nb; c++) {
+        const size_t m = J->backward ? nb - 1 - c : c;
+        for (int l = 0; l < L; l++) {
+            const size_t j = (k0 + (size_t)l) * G + m * blk;
+            if (J->ck) memcpy((J->backward ? J->ck->bwd : J->ck->fwd)[j / blk].z, z[l], sizeof z[l]);
+            in[l] = J->in + j;
+            out[l] = J->out + j;
+        }
+        reb__sec_span_lanes(f, zl, in, out, blk, J->backward, L);
     }
+    for (int l = 0; l < L; l++) reb__seg_alone(J, k0 + (size_t)l, z[l], 0);
     return REB_OK;
 }
 
@@ -409,14 +562,17 @@ static int reb__filtfilt_segments(reb_filter *f, const double *x, double *y, siz
 {
     const size_t G = f->seg, W = f->warm, nseg = n / G;
     for (size_t k = 1; k < nseg; k++) memcpy(f->save + k * W, x + k * G - W, W * sizeof *x);
-    reb__segjob J = {f, x, y, n, p, nseg, ck ? ck->blk : REB__FBLK, 0, ck};
-    int rc = reb__par_for(threads ? threads : 1, nseg, reb__seg_run, &J);
+    reb__segjob J = {f, x, y, n, p, nseg, ck ? ck->blk : REB__FBLK, 0, ck, (size_t)f->lanes};
+    const size_t items = (nseg + J.lanes - 1) / J.lanes;
+    int rc = reb__par_for(threads ? threads : 1, items, reb__seg_run, &J);
     if (rc) return rc;
     for (size_t k = 0; k + 1 < nseg; k++) memcpy(f->save + k * W, y + (k + 1) * G, W * sizeof *y);
     J.in = y;
     J.backward = 1;
-    return reb__par_for(threads ? threads : 1, nseg, reb__seg_run, &J);
+    return reb__par_for(threads ? threads : 1, items, reb__seg_run, &J);
 }
+
+void reb__filter_set_lanes(reb_filter *f, int lanes) { f->lanes = lanes < 1 ? 1 : lanes > REB__LANES ? REB__LANES : lanes; }
 
 void reb__filter_set_segments(reb_filter *f, int on)
 {
@@ -476,13 +632,20 @@ int reb_filter_filtfilt(reb_filter *f, const double *x, double *y, size_t n)
     return reb__filtfilt(f, x, y, n, 1, NULL, 0);
 }
 
+void reb__filtfilt_blocks(const reb_filter *f, const reb__ckpt *ck, size_t b, double *const *u, size_t len, int lanes)
+{
+    assert(lanes >= 1 && lanes <= REB__LANES);
+    double z[REB__LANES][REB__MAX_SEC][2], (*zl[REB__LANES])[2];
+    for (int l = 0; l < REB__LANES; l++) zl[l] = z[l];
+    for (int l = 0; l < lanes; l++) memcpy(z[l], ck->fwd[b + (size_t)l].z, sizeof z[l]);
+    reb__sec_span_lanes(f, zl, (const double *const *)u, u, len, 0, lanes);
+    for (int l = 0; l < lanes; l++) memcpy(z[l], ck->bwd[b + (size_t)l].z, sizeof z[l]);
+    reb__sec_span_lanes(f, zl, (const double *const *)u, u, len, 1, lanes);
+}
+
 void reb__filtfilt_block(const reb_filter *f, const reb__ckpt *ck, size_t b, double *u, size_t len)
 {
-    double z[REB__MAX_SEC][2];
-    memcpy(z, ck->fwd[b].z, sizeof z);
-    reb__sec_span(f, z, 0, f->n_sec, u, u, len, 0);
-    memcpy(z, ck->bwd[b].z, sizeof z);
-    reb__sec_span(f, z, 0, f->n_sec, u, u, len, 1);
+    reb__filtfilt_blocks(f, ck, b, &u, len, 1);
 }
 
 void reb__filter_set_even(reb_filter *f) { f->even = 1; }
@@ -504,7 +667,8 @@ struct reb__envchain {
     reb__ckpt ck_hp, ck_bp;
     double *part;        /* [nblk] partial sums (mean, window), combined in block order */
     unsigned workers;
-    double *scratch;     /* [workers x REB__FBLK] one block per worker */
+    size_t lanes, slot;  /* blocks per worker at once (reb__env_magnitude), samples of each (<= REB__FBLK) */
+    double *scratch;     /* [workers x lanes x slot] those blocks of every worker */
 };
 
 reb_envelope_config reb_envelope_config_default(size_t n, double fs_hz)
@@ -590,7 +754,9 @@ int reb__envchain_create(reb__envchain **out, const reb_envelope_config *cfg, un
     rc = REB_ENOMEM;
     e->ck_mem = reb__malloc_array(4 * e->nblk, sizeof *e->ck_mem);
     e->part = reb__malloc_array(e->nblk, sizeof *e->part);
-    e->scratch = reb__malloc_array((size_t)e->workers * (n < REB__FBLK ? n : REB__FBLK), sizeof *e->scratch);
+    e->lanes = e->nblk < REB__LANES ? e->nblk : REB__LANES;
+    e->slot = n < REB__FBLK ? n : REB__FBLK;
+    e->scratch = reb__malloc_array((size_t)e->workers * e->lanes * e->slot, sizeof *e->scratch);
     if (!e->ck_mem || !e->part || !e->scratch) goto fail;
     e->ck_hp = (reb__ckpt){REB__FBLK, e->ck_mem, e->ck_mem + e->nblk};
     e->ck_bp = (reb__ckpt){REB__FBLK, e->ck_mem + 2 * e->nblk, e->ck_mem + 3 * e->nblk};
@@ -628,24 +794,42 @@ static int reb__env_fill(void *ctx, size_t b, unsigned worker)
     return REB_OK;
 }
 
-/* Block b of the band-selected signal, recomputed, and the envelope |x + j h| in place. */
-static int reb__env_magnitude(void *ctx, size_t b, unsigned worker)
+/* Blocks g REB__LANES .. (g + 1) REB__LANES - 1 of the band-selected signal, recomputed (the
+ * full-length ones side by side in lanes, a short last block alone), and the envelope |x + j h| in
+ * place. */
+static int reb__env_magnitude(void *ctx, size_t g, unsigned worker)
 {
     const reb__envjob *J = ctx;
     reb__envchain *e = J->e;
-    const size_t n = e->cfg.n, j0 = b * REB__FBLK, len = reb__blk_len(n, b);
-    double *u = e->scratch + (size_t)worker * (n < REB__FBLK ? n : REB__FBLK), *hb = J->buf + j0;
-    int rc = J->src->fill(J->src->ctx, j0, len, u, worker);
-    if (rc) return rc;
-    if (e->hp) reb__filtfilt_block(e->hp, &e->ck_hp, b, u, len);
-    if (e->bp_lp) reb__filtfilt_block(e->bp_lp, &e->ck_bp, b, u, len);
+    const size_t n = e->cfg.n, b0 = g * REB__LANES;
+    const size_t nb = b0 + REB__LANES <= e->nblk ? REB__LANES : e->nblk - b0;
+    double *u[REB__LANES];
+    int full = 0;
+    for (size_t l = 0; l < nb; l++) {
+        const size_t b = b0 + l, len = reb__blk_len(n, b);
+        u[l] = e->scratch + ((size_t)worker * e->lanes + l) * e->slot;
+        int rc = J->src->fill(J->src->ctx, b * REB__FBLK, len, u[l], worker);
+        if (rc) return rc;
+        if (len == REB__FBLK) full++;
+    }
+    reb_filter *const flt[2] = {e->hp, e->bp_lp};
+    const reb__ckpt *const ck[2] = {&e->ck_hp, &e->ck_bp};
+    for (int i = 0; i < 2; i++) {
+        if (!flt[i]) continue;
+        if (full) reb__filtfilt_blocks(flt[i], ck[i], b0, u, REB__FBLK, full);
+        if ((size_t)full < nb) reb__filtfilt_block(flt[i], ck[i], b0 + nb - 1, u[nb - 1], reb__blk_len(n, b0 + nb - 1));
+    }
     /* c2r returned n H{x} */
     const double inv_n = 1.0 / (double)n;
     const int squared = e->cfg.kind == REB_ENVELOPE_SQUARED;
-    for (size_t i = 0; i < len; i++) {
-        double h = hb[i] * inv_n, xr = u[i];
-        double m2 = xr * xr + h * h;
-        hb[i] = squared ? m2 : sqrt(m2);
+    for (size_t l = 0; l < nb; l++) {
+        const size_t len = reb__blk_len(n, b0 + l);
+        double *hb = J->buf + (b0 + l) * REB__FBLK;
+        for (size_t i = 0; i < len; i++) {
+            double h = hb[i] * inv_n, xr = u[l][i];
+            double m2 = xr * xr + h * h;
+            hb[i] = squared ? m2 : sqrt(m2);
+        }
     }
     return REB_OK;
 }
@@ -707,7 +891,7 @@ int reb__envchain_run(reb__envchain *e, const reb__source *src, double *buf, dou
     reb__rfft_forward(e->fft, buf, threads);
     reb__rfft_hilbert(e->fft, buf, threads);
     reb__rfft_inverse(e->fft, buf, threads);
-    if ((rc = reb__par_for(threads, e->nblk, reb__env_magnitude, &J))) return rc;
+    if ((rc = reb__par_for(threads, (e->nblk + REB__LANES - 1) / REB__LANES, reb__env_magnitude, &J))) return rc;
 
     /* 3. Envelope low-pass (default 500 Hz: keeps the fault harmonics, drops the carrier residue). */
     if (e->env_lp && (rc = reb__filtfilt_run(e->env_lp, buf, buf, n, threads, NULL))) return rc;
