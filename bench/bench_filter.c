@@ -3,8 +3,8 @@
  * recomputed from their checkpoints) run side by side in lanes. On a record of the paper's rate
  * (25 kHz) and the chain's filters (high-pass 2000 Hz order 4; envelope low-pass 500 Hz order 4,
  * even extension; order 8 and 3 for more and odd sections), each the best of several runs:
- *   span     all sections over 4 spans of 2^18 samples, one by one (reb__filter_span) and in 4 lanes
- *            (reb__filter_span_lanes); forward;
+ *   span     all sections over 4 spans of 2^18 samples, one by one (reb__filter_span), 2 and 4 at
+ *            once in lanes (reb__filter_span_lanes); forward;
  *   filtfilt a segmented reb__filtfilt_run of the whole record with checkpoints, segments alone
  *            (lanes 1) or 4 side by side, on 1 and 2 threads;
  *   blocks   every full block recomputed from the checkpoints (reb__filtfilt_block) alone or 4 at
@@ -40,7 +40,7 @@ static double best_memcpy(double *dst, const double *src, size_t n)
     return best;
 }
 
-/* Best time of all sections over 4 spans of SPAN samples of x (forward), alone or in 4 lanes. */
+/* Best time of all sections over 4 spans of SPAN samples of x (forward), alone or `lanes` (2, 4) at once. */
 static double best_span(const reb_filter *f, const double *x, double *y, int lanes)
 {
     double best = 1e30;
@@ -58,7 +58,7 @@ static double best_span(const reb_filter *f, const double *x, double *y, int lan
         if (lanes == 1)
             for (int l = 0; l < REB__LANES; l++) reb__filter_span(f, z[l], in[l], out[l], SPAN, 0);
         else
-            reb__filter_span_lanes(f, zl, in, out, SPAN, 0, REB__LANES);
+            for (int l = 0; l < REB__LANES; l += lanes) reb__filter_span_lanes(f, zl + l, in + l, out + l, SPAN, 0, lanes);
         double t = now_s() - t0;
         if (t < best) best = t;
     }
@@ -119,7 +119,7 @@ int main(int argc, char **argv)
     const double mc = best_memcpy(y, x, n), mc_span = mc * (double)(4 * SPAN) / (double)n;
     printf("bench_filter: %.0f s at 25 kHz (%zu samples), memcpy %.2f ms (%.2f GB/s), best of %d\n", seconds, n,
            1e3 * mc, 8e-9 * (double)n / mc, REPS);
-    printf("  %-26s %-21s %-27s %-27s %s\n", "filter", "span x4 alone/lanes", "filtfilt 1 thr alone/lanes",
+    printf("  %-26s %-31s %-27s %-27s %s\n", "filter", "span x4 alone/2 lanes/4 lanes", "filtfilt 1 thr alone/lanes",
            "filtfilt 2 thr alone/lanes", "blocks alone/lanes  (x memcpy)");
     const struct {
         const char *name;
@@ -138,13 +138,13 @@ int main(int argc, char **argv)
             return 1;
         }
         if (cases[c].even) reb__filter_set_even(f);
-        double s1 = best_span(f, x, y, 1), s4 = best_span(f, x, y, 4);
+        double s1 = best_span(f, x, y, 1), s2 = best_span(f, x, y, 2), s4 = best_span(f, x, y, 4);
         double f11 = best_filtfilt(f, x, y, n, 1, 1, &ck), f14 = best_filtfilt(f, x, y, n, 1, 4, &ck);
         double f21 = best_filtfilt(f, x, y, n, 2, 1, &ck), f24 = best_filtfilt(f, x, y, n, 2, 4, &ck);
         double b1 = best_blocks(f, &ck, x, y, n, 1), b4 = best_blocks(f, &ck, x, y, n, 4);
         const double mb = mc * (double)(n / REB__FBLK * REB__FBLK) / (double)n;
-        printf("  %-26s %5.1f / %4.1f (%.2fx)  %5.1f / %4.1f (%.2fx)      %5.1f / %4.1f (%.2fx)      %4.1f / %4.1f (%.2fx)\n",
-               cases[c].name, s1 / mc_span, s4 / mc_span, s1 / s4, f11 / mc, f14 / mc, f11 / f14, f21 / mc, f24 / mc,
+        printf("  %-26s %5.1f / %4.1f / %4.1f (%.2fx)  %5.1f / %4.1f (%.2fx)      %5.1f / %4.1f (%.2fx)      %4.1f / %4.1f (%.2fx)\n",
+               cases[c].name, s1 / mc_span, s2 / mc_span, s4 / mc_span, s1 / s4, f11 / mc, f14 / mc, f11 / f14, f21 / mc, f24 / mc,
                f21 / f24, b1 / mb, b4 / mb, b1 / b4);
         reb_filter_destroy(f);
     }

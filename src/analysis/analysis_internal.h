@@ -56,9 +56,10 @@ typedef struct {
  * checkpoints when ck is not NULL. A record of 2^19 samples or more (with checkpoint blocks that
  * divide 2^18) runs in segments of 2^18 samples, each started from states warmed up on the samples
  * before it (envelope.c, "segmented passes": the states then differ from one recursion over the
- * whole record by less than 1e-28 of their size, so the outputs by rounding); otherwise as one
+ * whole record by less than 1e-28 of their size, so the outputs by rounding), up to REB__LANES
+ * segments per work item side by side in lanes (reb__filter_set_lanes); otherwise as one
  * recursion, its sections split over two threads when threads >= 2 and there are 4 sections or
- * more. Either way the result is the same bits at any thread count. */
+ * more. Either way the result is the same bits at any thread count and any lane count. */
 int reb__filtfilt_run(reb_filter *f, const double *x, double *y, size_t n, unsigned threads,
                       const reb__ckpt *ck);
 

@@ -96,7 +96,9 @@ static void reb__butter_design(reb_filter *f)
  * zero-input response of the filter after `warm` steps, which reb__filter_plan_segments makes
  * smaller than REB__FWARM_TOL of the starting state: far below the rounding of the output (the
  * difference to the unsegmented pass is rounding, test_envelope). The cut depends on the record
- * length only, never on the thread count: the result is the same bits at any thread count. */
+ * length only, never on the thread count: the result is the same bits at any thread count. Up to
+ * f->lanes (REB__LANES) consecutive segments form one work item and run side by side in lanes
+ * (reb__seg_run): the same bits as each alone. */
 #define REB__FSEG ((size_t)1 << 18)
 #define REB__FWARM_TOL 1e-28
 
@@ -654,9 +656,10 @@ void reb__filter_set_even(reb_filter *f) { f->even = 1; }
  * The chain of envelope.h runs on one record buffer of n + 2 doubles (the caller's) and the
  * record's source, never on a second copy: the band-selected signal x is made in the buffer,
  * transformed in place into its Hilbert transform h (r2c, -j, c2r), and each block of x is then
- * recomputed from the source and the filters' checkpoints (reb__filtfilt_block) to form |x + j h|
- * in place. Memory: 8 bytes per sample for the buffer, plus 4 for the spectrum's amplitudes,
- * instead of the 16 + 4 of a copy of x beside the transform buffer. */
+ * recomputed from the source and the filters' checkpoints (REB__LANES blocks at a time side by side,
+ * reb__filtfilt_blocks) to form |x + j h| in place. Memory: 8 bytes per sample for the buffer, plus
+ * 4 for the spectrum's amplitudes, instead of the 16 + 4 of a copy of x beside the transform
+ * buffer; and REB__LANES blocks of scratch per worker (2 MiB). */
 
 struct reb__envchain {
     reb_envelope_config cfg;
