@@ -20,6 +20,13 @@
 #include "analysis/rfft_internal.h"
 #include "rebsim/error.h"
 
+/* The recursions' bits (lanes == one span, segments, checkpoints) rest on every a * b + c being
+ * rounded twice: no contraction into a fused multiply-add. GCC at -std=c11 does not contract;
+ * clang contracts within an expression when the target has FMA (-march), unless told here. */
+#ifdef __clang__
+#pragma STDC FP_CONTRACT OFF
+#endif
+
 #define REB__MAX_ORDER 16
 #define REB__MAX_SEC (REB__MAX_ORDER / 2 + 1)
 _Static_assert(REB__MAX_SEC == REB__FSEC, "the checkpoint state holds every section");
