@@ -274,7 +274,8 @@ static void reb__sec_span(const reb_filter *f, double (*z)[2], int s0, int s1, c
  * lane l has its own states z[l], input in[l] and output out[l] (in[l] == out[l] allowed), all
  * lanes the same length. Each lane does exactly the arithmetic of reb__sec_span in the same order
  * (the vector operations below are the element-wise IEEE operations of REB__SEC_STEP; no FP
- * contraction: -std=c11, and the baseline x86-64 has no FMA), so every lane's output and states
+ * contraction: -std=c11 with GCC, the pragma above with clang, and the baseline x86-64 has no FMA
+ * anyway), so every lane's output and states
  * are bit for bit those of reb__sec_span on that span alone (test_envelope, test_filter_lanes). */
 #if defined(__GNUC__) || defined(__clang__)
 typedef double reb__v2 __attribute__((vector_size(16))); /* two lanes in one SSE2 register */
