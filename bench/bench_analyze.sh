@@ -9,8 +9,9 @@
 # Each is the best of three runs (the machine is shared: the best is the least disturbed); peak RSS
 # from GNU time. Ratios: analyze / raw FFTW (target <= 1.5), numpy / analyze (target >= 10).
 # And the floor of any program that writes the same results on this machine, also measured here:
-# writing as many bytes as results.h5 + summary.json into a fresh file (dd, 8 MiB blocks: the
-# page cache's first touch, which costs this VM some 2 us per 4 KiB page), the process start
+# writing as many bytes as results.h5 + summary.json into a fresh file (dd, 8 MiB blocks, the
+# faster of through the page cache - whose first touch costs this VM some 2 us per 4 KiB page - and
+# O_DIRECT, as rebsim writes results.h5's large datasets), the process start
 # (`rebsim --version`) and the raw FFTW executions alone (no plans) spread over the cores; numpy /
 # that floor bounds the ratio any implementation of the chain could reach here.
 # Not a test. usage: sh bench/bench_analyze.sh BUILD/rebsim [seconds ...]
@@ -60,10 +61,16 @@ print(" ".join("%d:%d:%d" % ((t["n"],) + ((3, 1) if t["what"] == "record" else (
     rw=$1 rc=$2 ex=$3
     # the floor: the executions alone (CPU) over the cores, the result bytes written, the start
     bytes=$(cat "$tmp/a$d"/* | wc -c)
-    # a new file each time, renamed over the last one as rebsim renames results.h5 over the old one
+    # a new file each time, renamed over the last one as rebsim renames results.h5 over the old one;
+    # through the page cache and with O_DIRECT (as rebsim writes results.h5's large datasets): the
+    # faster of the two is the floor
     set -- $(best3 sh -c 'dd if=/dev/zero of="$1.new" bs=8M count="$2" 2>/dev/null && mv -f "$1.new" "$1"' sh "$tmp/floor" \
         $(( (bytes + 8388607) / 8388608 )))
-    fw=$1
+    fc=$1
+    set -- $(best3 sh -c 'dd if=/dev/zero of="$1.new" bs=8M count="$2" oflag=direct 2>/dev/null && mv -f "$1.new" "$1"' sh \
+        "$tmp/floor" $(( (bytes + 8388607) / 8388608 )))
+    fd=$1
+    fw=$(awk -v a="$fc" -v b="$fd" 'BEGIN { print (b < a ? b : a) }')
     rm -f "$tmp/floor"
     set -- $(best3 "$cli" --version)
     sw=$1
@@ -72,7 +79,8 @@ print(" ".join("%d:%d:%d" % ((t["n"],) + ((3, 1) if t["what"] == "record" else (
     echo "rebsim analyze (whole process, results.h5 + summary.json): $aw s wall, $au + $as s CPU," \
          "peak RSS $((am / 1024)) MiB ($(awk -v m="$am" -v n="$n" 'BEGIN { printf "%.1f", m * 1024 / n }') bytes per sample)"
     echo "raw FFTW transforms of those lengths (plans + executions): $rw s wall, $rc s CPU"
-    echo "floor: writing $((bytes / 1048576)) MiB into a fresh file $fw s, process start $sw s," \
+    echo "floor: writing $((bytes / 1048576)) MiB into a fresh file $fw s (page cache $fc s, O_DIRECT $fd s)," \
+         "process start $sw s," \
          "the executions alone $ex s CPU over $cores cores"
     if [ -x "$PY" ] && "$PY" -c 'import numpy, scipy, h5py' 2>/dev/null; then
         set -- $(best3 "$PY" "$here/analysis_numpy.py" "$g" "$tmp/pulse.wav" "$tmp/np$d.h5")
