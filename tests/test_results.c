@@ -579,7 +579,7 @@ static void test_direct_pwrite(void **state)
     snprintf(path, sizeof path, "%s/f", dir);
     int fd = open(path, O_RDWR | O_CREAT | O_TRUNC, 0644);
     assert_true(fd >= 0);
-    const size_t n = 9 * REB__DIRECT_CHUNK + 3 * REB__DIRECT_ALIGN + 77; /* more than the 8-slot ring */
+    const size_t n = 9 * REB__DIRECT_CHUNK + 3 * REB__DIRECT_ALIGN + 77; /* far more than the ring */
     unsigned char *data = malloc(n), *back = malloc(n);
     assert_non_null(data);
     assert_non_null(back);

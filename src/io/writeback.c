@@ -56,7 +56,7 @@ static int reb__pwrite_all(int fd, const unsigned char *p, size_t n, off_t off)
  * so an array of up to the ring's size is handed over at memcpy speed while the disk works on it
  * during the computation that follows. The first failure is kept and reported by the next write,
  * the drain or the close. */
-#define REB__DIRECT_SLOTS 8
+#define REB__DIRECT_SLOTS 2
 
 struct reb__direct {
     int dfd, fd;
