@@ -12,6 +12,7 @@
 #include "rebsim/error.h"
 
 #define REB__HUGE ((size_t)2 << 20)
+#define REB__BIG_MALLOC_MIN ((size_t)4 << 20)
 
 /* Huge pages and population, advised on [p, p + bytes); both are hints (refusals ignored). */
 static void reb__big_advise(void *p, size_t bytes)
@@ -62,13 +63,19 @@ void reb__big_free(void *p)
 
 void *reb__big_malloc_array(size_t n, size_t size)
 {
-    char *p = reb__malloc_array(n, size);
-    const size_t bytes = n * size; /* no overflow: reb__malloc_array checked */
-    if (p && bytes >= ((size_t)16 << 20)) {
-        /* the 2 MiB-aligned interior of the block (malloc's own header and the edges keep 4 KiB pages) */
-        uintptr_t a = ((uintptr_t)p + REB__HUGE - 1) & ~(uintptr_t)(REB__HUGE - 1);
-        uintptr_t e = ((uintptr_t)p + bytes) & ~(uintptr_t)(REB__HUGE - 1);
-        if (e > a) reb__big_advise(p + (a - (uintptr_t)p), (size_t)(e - a));
+    if (n != 0 && size > SIZE_MAX / n) {
+        reb__error(REB_ENOMEM, "out of memory (%zu x %zu bytes)", n, size);
+        return NULL;
     }
+    const size_t bytes = n * size;
+    if (bytes < REB__BIG_MALLOC_MIN) return reb__malloc_array(n, size);
+    /* 2 MiB-aligned from malloc's own allocator (free() releases it), so that all of it is huge
+     * pages: from 4 MiB on, the 4 KiB-page faults of a plain malloc cost more than the advice */
+    void *p = NULL;
+    if (posix_memalign(&p, REB__HUGE, bytes) != 0 || !p) {
+        reb__error(REB_ENOMEM, "out of memory (%zu MB)", bytes >> 20);
+        return NULL;
+    }
+    reb__big_advise(p, bytes);
     return p;
 }

@@ -19,9 +19,10 @@ void *reb__big_alloc(size_t bytes);
 void reb__big_free(void *p);
 
 /* n x size bytes from malloc (free with free(), so they can be handed to the caller as any array the
- * library returns), or NULL with the message set. A block of 16 MiB or more - a whole record read
- * from a file - is advised MADV_HUGEPAGE and populated at once on its 2 MiB-aligned interior, the
- * same saving as reb__big_alloc for the memory the io readers fill. */
+ * library returns), or NULL with the message set. A block of 4 MiB or more - a whole record read
+ * from a file - is 2 MiB-aligned (posix_memalign), advised MADV_HUGEPAGE and populated at once,
+ * the same saving as reb__big_alloc for the memory the io readers fill (a 60 s record's 12 MB
+ * inputs were faulted in 4 KiB pages before: some 5 % of the analysis' CPU). */
 void *reb__big_malloc_array(size_t n, size_t size);
 
 #endif
