@@ -70,7 +70,8 @@ void reb__writeback_path(const char *path);
  * direct writes of the same bytes cost little CPU and about 0.7 s of the disk's time, which a
  * writer thread spends while the caller goes on: each array is copied into a ring of
  * REB__DIRECT_SLOTS x REB__DIRECT_CHUNK bytes (2 x 8 MiB, huge pages, made at the first direct
- * write), and the caller waits only when the ring is full. Functions returning int give 0 or an
+ * write), and the caller waits only when the ring is full; an idle writer fdatasyncs what it wrote
+ * (16 MiB or more), so that the commit's fsync is short. Functions returning int give 0 or an
  * errno (no message set: the caller names the file). */
 #define REB__DIRECT_ALIGN ((size_t)4096)
 #define REB__DIRECT_CHUNK ((size_t)8 << 20)

@@ -57,6 +57,8 @@ static int reb__pwrite_all(int fd, const unsigned char *p, size_t n, off_t off)
  * during the computation that follows. The first failure is kept and reported by the next write,
  * the drain or the close. */
 #define REB__DIRECT_SLOTS 2
+/* Bytes written after which an idle writer thread makes them durable (fdatasync). */
+#define REB__DIRECT_FLUSH ((size_t)16 << 20)
 
 struct reb__direct {
     int dfd, fd;
@@ -65,6 +67,7 @@ struct reb__direct {
     off_t off[REB__DIRECT_SLOTS];
     size_t head, count;          /* next slot to write; slots queued */
     int err;                     /* first errno of a failed write, 0 */
+    size_t unflushed;            /* bytes written since the last fdatasync */
     int stop;
     pthread_t thread;
     int started;
@@ -102,7 +105,16 @@ static void *reb__direct_main(void *arg)
         if (e && !d->err) d->err = e;
         d->head = (d->head + 1) % REB__DIRECT_SLOTS;
         d->count--;
+        if (!e) d->unflushed += len;
         pthread_cond_broadcast(&d->cv);
+        /* nothing queued: while the caller computes, make what is written durable (the virtual
+         * disk's flush), so that the commit's fsync finds little left; the fsync stays the guarantee */
+        if (d->count == 0 && !d->stop && d->unflushed >= REB__DIRECT_FLUSH && !d->err) {
+            d->unflushed = 0;
+            pthread_mutex_unlock(&d->mu);
+            (void)fdatasync(fd);
+            pthread_mutex_lock(&d->mu);
+        }
     }
     pthread_mutex_unlock(&d->mu);
     return NULL;
