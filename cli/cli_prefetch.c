@@ -152,6 +152,20 @@ static int same_str(const char *a, const char *b) { return a == b || (a && b && 
  * options, except that one read at the file's rate stands for a read at rate o->fs_hz when the file's
  * rate agrees with it as the reader checks it (within 1e-6: reb_read_options.fs_hz), with no
  * resampling (the result's rate is then the file's). */
+/* Every field of reb_read_options is compared below: a tripwire for a field added to it (the
+ * mirror's size changes with any field that does not fit into padding). */
+struct read_options_fields {
+    reb_file_kind kind;
+    double fs_hz;
+    const char *variable;
+    size_t channel;
+    double start_s, length_s;
+    int remove_dc;
+    double resample_to_hz;
+};
+_Static_assert(sizeof(struct read_options_fields) == sizeof(reb_read_options),
+               "reb_read_options changed: compare the new field in find_signal, then update this mirror");
+
 static cli_prefetch_item *find_signal(const char *path, const reb_read_options *o)
 {
     cli_prefetch *p = cli_prefetch_current;
