@@ -554,7 +554,8 @@ static void test_h5_direct(void **state)
         assert_int_equal(dim, len[k]);
         assert_true(H5Dread(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, back) >= 0);
         assert_memory_equal(back, want[k], len[k] * sizeof *back);
-        if (len[k] > 1000) assert_int_equal(H5Dget_offset(d) % 4096, 0); /* aligned: written directly */
+        /* contiguous at an aligned offset: the condition of the direct path (which wrote these values) */
+        if (len[k] > 1000) assert_int_equal(H5Dget_offset(d) % 4096, 0);
         H5Sclose(sp);
         H5Dclose(d);
     }
@@ -590,7 +591,7 @@ static void test_direct_pwrite(void **state)
             printf("note: no O_DIRECT on this file system (errno %d)\n", e);
             break;
         }
-        if (pass == 1) reb__direct_test_skew(d, 8);
+        if (pass == 1) reb__direct_test_skew(d, 1);
         const off_t off[2] = {(off_t)(4 * REB__DIRECT_ALIGN), (off_t)(4 * REB__DIRECT_ALIGN) + 100 + (off_t)n};
         for (int k = 0; k < 2; k++) {
             for (size_t i = 0; i < n; i++) data[i] = (unsigned char)((i + (size_t)k) * 2654435761u >> 13);
@@ -598,8 +599,11 @@ static void test_direct_pwrite(void **state)
             memset(data, 0xAB, n); /* the caller's buffer is free on return */
         }
         assert_int_equal(reb__direct_drain(d), 0);
-        if (pass == 1) assert_int_equal(reb__direct_uses_odirect(d), 0); /* refused once: not again */
-        else assert_int_equal(reb__direct_uses_odirect(d), 1);
+        /* misaligned memory is refused by block devices (ext4 here); tmpfs takes any alignment, so
+         * there the fallback is not exercised (the bytes are checked either way) */
+        if (pass == 0) assert_int_equal(reb__direct_uses_odirect(d), 1);
+        else if (reb__direct_uses_odirect(d))
+            printf("note: this file system took misaligned direct writes: the fallback was not exercised\n");
         assert_int_equal(reb__direct_destroy(d), 0);
         for (int k = 0; k < 2; k++) {
             assert_int_equal(pread(fd, back, n, off[k]), (ssize_t)n);

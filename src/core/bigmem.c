@@ -63,17 +63,14 @@ void reb__big_free(void *p)
 
 void *reb__big_malloc_array(size_t n, size_t size)
 {
-    if (n != 0 && size > SIZE_MAX / n) {
-        reb__error(REB_ENOMEM, "out of memory (%zu x %zu bytes)", n, size);
-        return NULL;
-    }
+    /* small blocks, and the overflow of n x size (its message), are reb__malloc_array's */
+    if ((size != 0 && n > SIZE_MAX / size) || n * size < REB__BIG_MALLOC_MIN) return reb__malloc_array(n, size);
     const size_t bytes = n * size;
-    if (bytes < REB__BIG_MALLOC_MIN) return reb__malloc_array(n, size);
     /* 2 MiB-aligned from malloc's own allocator (free() releases it), so that all of it is huge
      * pages: from 4 MiB on, the 4 KiB-page faults of a plain malloc cost more than the advice */
     void *p = NULL;
     if (posix_memalign(&p, REB__HUGE, bytes) != 0 || !p) {
-        reb__error(REB_ENOMEM, "out of memory (%zu MB)", bytes >> 20);
+        reb__error(REB_ENOMEM, "out of memory allocating %zu bytes", bytes);
         return NULL;
     }
     reb__big_advise(p, bytes);

@@ -534,6 +534,7 @@ typedef struct {
     FILE *fp;                    /* text stream still open, or NULL */
     int published;
     int by_name, pending; /* reb_outset_add_file: written by name; not yet reb_outset_file_done */
+    int closed;           /* written and closed (by_name, reb_outset_add_bytes): fsynced by path at commit */
 } reb__entry;
 
 struct reb_outset {
@@ -676,9 +677,9 @@ int reb_outset_add_bytes(reb_outset *s, const char *filename, const void *data, 
         reb__entry_drop_last(s);
         return rc;
     }
-    /* made durable by the commit, with the others (by name): one journal commit for all the set's
-     * small files instead of one each */
-    x->by_name = 1;
+    /* made durable by the commit, with the others: one journal commit for all the set's small files
+     * instead of one each */
+    x->closed = 1;
     return REB_OK;
 }
 
@@ -722,7 +723,7 @@ int reb_outset_add_file(reb_outset *s, const char *filename, const char **tmp_pa
         if (x) reb__entry_drop_last(s);
         return rc;
     }
-    x->by_name = x->pending = 1;
+    x->by_name = x->pending = x->closed = 1;
     *tmp_path = x->tmp;
     return REB_OK;
 }
@@ -779,7 +780,7 @@ int reb_outset_commit(reb_outset *s)
             rc = reb__close_stream(&x->fp, x->path);
         else if (x->by_name && x->pending)
             rc = reb__error(REB_EINVAL, "output '%s' is not finished (reb_outset_file_done not called)", x->path);
-        else if (x->by_name)
+        else if (x->closed)
             rc = reb__fsync_path(x->tmp);
     }
     /* phase 2: rename them all */
