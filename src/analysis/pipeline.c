@@ -40,6 +40,7 @@ typedef struct {
 struct reb_pipeline {
     reb_pipeline_config cfg;
     unsigned threads;
+    reb__pool *pool; /* threads - 1 workers for every parallel loop of a run, or NULL */
     reb_pipeline_report rep;
     /* report storage */
     reb_pipeline_line *env_lines;
@@ -279,6 +280,8 @@ int reb_pipeline_create(reb_pipeline **out, const reb_pipeline_config *cfg)
     if (!p) return reb__error(REB_ENOMEM, "out of memory (pipeline)");
     p->cfg = *cfg;
     p->threads = reb__threads_resolve(cfg->threads);
+    /* Without the pool every loop starts its own threads: slower, the same results. */
+    if (p->threads > 1 && reb__pool_create(&p->pool, p->threads - 1) != REB_OK) reb_clear_error();
     *out = p;
     return REB_OK;
 }
@@ -1387,7 +1390,9 @@ int reb_pipeline_run(reb_pipeline *p, const reb_pipeline_input *in)
 {
     assert(p && in);
     reb__reset(p);
+    reb__pool *bound = reb__pool_bind(p->pool);
     int rc = reb__run(p, in);
+    reb__pool_bind(bound);
     if (rc) {
         char msg[512];
         snprintf(msg, sizeof msg, "%s", reb_last_error());
@@ -1403,6 +1408,7 @@ void reb_pipeline_destroy(reb_pipeline *p)
 {
     if (!p) return;
     reb__reset(p);
+    reb__pool_destroy(p->pool);
     free(p->kept);
     reb__rfft_buf_free(p->buf);
     reb__big_free(p->amp);

@@ -22,44 +22,212 @@ unsigned reb__threads_resolve(unsigned requested)
     return requested < REB__MAX_THREADS ? requested : REB__MAX_THREADS;
 }
 
+/* One loop: each worker's share [lo, hi) of the items, the failure state. Guarded by *mu (the
+ * loop's own mutex, or the pool's). */
 typedef struct {
-    pthread_mutex_t mu;
     int (*fn)(void *, size_t, unsigned);
     void *ctx;
-    size_t n, next, fail_item;
+    unsigned threads;
+    size_t lo[REB__MAX_THREADS], hi[REB__MAX_THREADS];
+    size_t inflight; /* items taken and not finished */
+    size_t fail_item;
     int fail_rc;
     char msg[REB__MSG];
 } reb__loop;
 
+static void reb__loop_init(reb__loop *L, unsigned threads, size_t n, int (*fn)(void *, size_t, unsigned), void *ctx)
+{
+    L->fn = fn;
+    L->ctx = ctx;
+    L->threads = threads;
+    for (unsigned w = 0; w < threads; w++) {
+        L->lo[w] = n * w / threads;
+        L->hi[w] = n * (w + 1) / threads;
+    }
+    L->inflight = 0;
+    L->fail_item = 0;
+    L->fail_rc = REB_OK;
+    L->msg[0] = '\0';
+}
+
+/* The next item for worker w (locked): its own share's first, else the last item of the share with
+ * the most left. 0 when none is left. */
+static int reb__loop_take(reb__loop *L, unsigned w, size_t *item)
+{
+    if (w >= L->threads) return 0;
+    if (L->lo[w] < L->hi[w]) {
+        *item = L->lo[w]++;
+        return 1;
+    }
+    unsigned best = w;
+    size_t most = 0;
+    for (unsigned v = 0; v < L->threads; v++)
+        if (L->hi[v] - L->lo[v] > most) {
+            most = L->hi[v] - L->lo[v];
+            best = v;
+        }
+    if (!most) return 0;
+    *item = --L->hi[best];
+    return 1;
+}
+
+/* Item i failed with rc (locked): the lowest failure is kept, and no item above it is started. */
+static void reb__loop_fail(reb__loop *L, size_t i, int rc)
+{
+    if (L->fail_rc != REB_OK && i > L->fail_item) return;
+    L->fail_rc = rc;
+    L->fail_item = i;
+    strncpy(L->msg, reb_last_error(), sizeof L->msg - 1);
+    L->msg[sizeof L->msg - 1] = '\0';
+    for (unsigned v = 0; v < L->threads; v++) {
+        if (L->hi[v] > i) L->hi[v] = i;
+        if (L->lo[v] > L->hi[v]) L->lo[v] = L->hi[v];
+    }
+}
+
+/* Worker w runs the loop's items until none is left (entered and left with *mu locked). Returns
+ * with inflight counting none of its items. */
+static void reb__loop_work(reb__loop *L, pthread_mutex_t *mu, unsigned w)
+{
+    size_t i;
+    while (reb__loop_take(L, w, &i)) {
+        L->inflight++;
+        pthread_mutex_unlock(mu);
+        int rc = L->fn(L->ctx, i, w);
+        pthread_mutex_lock(mu);
+        L->inflight--;
+        if (rc != REB_OK) reb__loop_fail(L, i, rc);
+    }
+}
+
+static int reb__loop_result(const reb__loop *L)
+{
+    return L->fail_rc != REB_OK ? reb__error(L->fail_rc, "%s", L->msg) : REB_OK;
+}
+
+/* ---- the pool ---- */
+
+struct reb__pool {
+    pthread_mutex_t mu;
+    pthread_cond_t go;   /* a loop was posted, or quit */
+    pthread_cond_t done; /* the last item in flight finished */
+    reb__loop loop;      /* the current loop (threads = 0 between loops) */
+    int running, quit;
+    unsigned workers;    /* threads started */
+    pthread_t th[REB__MAX_THREADS];
+};
+
+typedef struct {
+    reb__pool *P;
+    unsigned worker;
+} reb__pool_arg;
+
+static _Thread_local reb__pool *reb__bound;
+
+static void *reb__pool_main(void *arg)
+{
+    reb__pool_arg a = *(reb__pool_arg *)arg;
+    free(arg);
+    reb__pool *P = a.P;
+    pthread_mutex_lock(&P->mu);
+    for (;;) {
+        reb__loop_work(&P->loop, &P->mu, a.worker);
+        if (P->loop.inflight == 0) pthread_cond_signal(&P->done);
+        if (P->quit) break;
+        pthread_cond_wait(&P->go, &P->mu);
+    }
+    pthread_mutex_unlock(&P->mu);
+    return NULL;
+}
+
+void reb__pool_destroy(reb__pool *P)
+{
+    if (!P) return;
+    pthread_mutex_lock(&P->mu);
+    P->quit = 1;
+    pthread_cond_broadcast(&P->go);
+    pthread_mutex_unlock(&P->mu);
+    for (unsigned k = 1; k <= P->workers; k++) pthread_join(P->th[k], NULL);
+    pthread_cond_destroy(&P->done);
+    pthread_cond_destroy(&P->go);
+    pthread_mutex_destroy(&P->mu);
+    free(P);
+}
+
+int reb__pool_create(reb__pool **out, unsigned workers)
+{
+    *out = NULL;
+    if (workers >= REB__MAX_THREADS) workers = REB__MAX_THREADS - 1;
+    reb__pool *P = calloc(1, sizeof *P);
+    if (!P) return reb__error(REB_ENOMEM, "out of memory (worker pool)");
+    if (pthread_mutex_init(&P->mu, NULL) != 0) {
+        free(P);
+        return reb__error(REB_EINTERNAL, "cannot create a mutex");
+    }
+    int go = pthread_cond_init(&P->go, NULL) == 0, done = go && pthread_cond_init(&P->done, NULL) == 0;
+    if (!done) {
+        if (go) pthread_cond_destroy(&P->go);
+        pthread_mutex_destroy(&P->mu);
+        free(P);
+        return reb__error(REB_EINTERNAL, "cannot create a condition variable");
+    }
+    for (unsigned k = 1; k <= workers; k++) {
+        reb__pool_arg *a = malloc(sizeof *a);
+        if (!a) break;
+        a->P = P;
+        a->worker = k;
+        if (pthread_create(&P->th[k], NULL, reb__pool_main, a) != 0) {
+            free(a);
+            break; /* fewer workers: the same results */
+        }
+        P->workers = k;
+    }
+    if (!P->workers) {
+        reb__pool_destroy(P);
+        return reb__error(REB_EINTERNAL, "cannot start a worker thread");
+    }
+    *out = P;
+    return REB_OK;
+}
+
+reb__pool *reb__pool_bind(reb__pool *p)
+{
+    reb__pool *old = reb__bound;
+    reb__bound = p;
+    return old;
+}
+
+static int reb__pool_run(reb__pool *P, unsigned threads, size_t n_items, int (*fn)(void *, size_t, unsigned),
+                         void *ctx)
+{
+    if (threads > P->workers + 1) threads = P->workers + 1;
+    pthread_mutex_lock(&P->mu);
+    P->running = 1;
+    reb__loop_init(&P->loop, threads, n_items, fn, ctx);
+    pthread_cond_broadcast(&P->go);
+    reb__loop_work(&P->loop, &P->mu, 0);
+    while (P->loop.inflight) pthread_cond_wait(&P->done, &P->mu);
+    int rc = reb__loop_result(&P->loop);
+    P->loop.threads = 0;
+    P->running = 0;
+    pthread_mutex_unlock(&P->mu);
+    return rc;
+}
+
+/* ---- threads started per call ---- */
+
 typedef struct {
     reb__loop *L;
+    pthread_mutex_t *mu;
     unsigned worker;
 } reb__worker;
 
-static void *reb__loop_run(void *arg)
+static void *reb__worker_main(void *arg)
 {
     reb__worker *w = arg;
-    reb__loop *L = w->L;
-    for (;;) {
-        pthread_mutex_lock(&L->mu);
-        /* no item above a failed one is started */
-        size_t i = L->next;
-        int stop = i >= L->n || (L->fail_rc != REB_OK && i > L->fail_item);
-        if (!stop) L->next++;
-        pthread_mutex_unlock(&L->mu);
-        if (stop) break;
-        int rc = L->fn(L->ctx, i, w->worker);
-        if (rc != REB_OK) {
-            pthread_mutex_lock(&L->mu);
-            if (L->fail_rc == REB_OK || i < L->fail_item) {
-                L->fail_rc = rc;
-                L->fail_item = i;
-                strncpy(L->msg, reb_last_error(), sizeof L->msg - 1);
-                L->msg[sizeof L->msg - 1] = '\0';
-            }
-            pthread_mutex_unlock(&L->mu);
-        }
-    }
+    pthread_mutex_lock(w->mu);
+    reb__loop_work(w->L, w->mu, w->worker);
+    pthread_mutex_unlock(w->mu);
     return NULL;
 }
 
@@ -76,28 +244,29 @@ int reb__par_for(unsigned threads, size_t n_items, int (*fn)(void *ctx, size_t i
         return REB_OK;
     }
     if (threads > REB__MAX_THREADS) threads = REB__MAX_THREADS;
+    reb__pool *P = reb__bound;
+    if (P && !P->running) return reb__pool_run(P, threads, n_items, fn, ctx);
     reb__loop L;
-    memset(&L, 0, sizeof L);
-    if (pthread_mutex_init(&L.mu, NULL) != 0) return reb__error(REB_EINTERNAL, "cannot create a mutex");
-    L.fn = fn;
-    L.ctx = ctx;
-    L.n = n_items;
+    pthread_mutex_t mu;
+    if (pthread_mutex_init(&mu, NULL) != 0) return reb__error(REB_EINTERNAL, "cannot create a mutex");
     reb__worker w[REB__MAX_THREADS];
     pthread_t th[REB__MAX_THREADS];
     unsigned started = 0;
+    pthread_mutex_lock(&mu);
+    reb__loop_init(&L, threads, n_items, fn, ctx);
+    pthread_mutex_unlock(&mu);
     for (unsigned k = 1; k < threads; k++) {
-        w[k].L = &L;
-        w[k].worker = k;
-        if (pthread_create(&th[k], NULL, reb__loop_run, &w[k]) != 0) break; /* fewer workers: same result */
+        w[k] = (reb__worker){&L, &mu, k};
+        if (pthread_create(&th[k], NULL, reb__worker_main, &w[k]) != 0) break; /* the shares left are taken */
         started = k;
     }
-    w[0].L = &L;
-    w[0].worker = 0;
-    reb__loop_run(&w[0]);
+    pthread_mutex_lock(&mu);
+    reb__loop_work(&L, &mu, 0);
+    pthread_mutex_unlock(&mu);
     for (unsigned k = 1; k <= started; k++) pthread_join(th[k], NULL);
-    pthread_mutex_destroy(&L.mu);
-    if (L.fail_rc != REB_OK) return reb__error(L.fail_rc, "%s", L.msg);
-    return REB_OK;
+    int rc = reb__loop_result(&L);
+    pthread_mutex_destroy(&mu);
+    return rc;
 }
 
 typedef struct {
