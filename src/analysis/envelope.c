@@ -14,6 +14,7 @@
 #include <string.h>
 
 #include "analysis/analysis_internal.h"
+#include "core/bigmem.h"
 #include "core/error_internal.h"
 #include "core/fftw_lock.h"
 #include "core/parallel.h"
@@ -767,7 +768,7 @@ int reb__envchain_create(reb__envchain **out, const reb_envelope_config *cfg, un
     e->part = reb__malloc_array(e->nblk, sizeof *e->part);
     e->lanes = e->nblk < REB__LANES ? e->nblk : REB__LANES;
     e->slot = n < REB__FBLK ? n : REB__FBLK;
-    e->scratch = reb__malloc_array((size_t)e->workers * e->lanes * e->slot, sizeof *e->scratch);
+    e->scratch = reb__big_malloc_array((size_t)e->workers * e->lanes * e->slot, sizeof *e->scratch);
     if (!e->ck_mem || !e->part || !e->scratch) goto fail;
     e->ck_hp = (reb__ckpt){REB__FBLK, e->ck_mem, e->ck_mem + e->nblk};
     e->ck_bp = (reb__ckpt){REB__FBLK, e->ck_mem + 2 * e->nblk, e->ck_mem + 3 * e->nblk};
