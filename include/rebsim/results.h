@@ -106,6 +106,13 @@ typedef struct reb_results reb_results;
  * libmatio cannot start the file; their message is given). */
 int reb_results_create(reb_results **out, reb_outset *set, reb_results_format f, const char *stem);
 
+/* Optional, before the tables: the caller expects columns of about column_bytes each (n x 8 for
+ * n rows). H5: from 1 MiB on, the thread that writes large datasets starts now and makes its
+ * 16 MiB buffer while the caller computes, instead of in the first large table's call (where
+ * faulting in fresh memory costs the caller's thread: some 20-30 ms on the project's VM). Other
+ * formats, and small columns, ignore it. Returns REB_OK, or the error of a failed or closed object. */
+int reb_results_expect(reb_results *r, size_t column_bytes);
+
 /* Write one table now (the caller may free its arrays on return: memory stays bounded by the
  * caller's own arrays; no copy of the data is kept). A duplicate (group, name) is REB_EINVAL; a
  * non-finite value is not refused: it is written as it is (NaN/Inf in HDF5/MAT/NPY, "nan", "inf",

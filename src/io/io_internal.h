@@ -69,8 +69,9 @@ void reb__writeback_path(const char *path);
  * project's VMs copying 1 GB into fresh page-cache pages costs the writing thread 1.5-2 s of CPU;
  * direct writes of the same bytes cost little CPU and about 0.7 s of the disk's time, which a
  * writer thread spends while the caller goes on: each array is copied into a ring of
- * REB__DIRECT_SLOTS x REB__DIRECT_CHUNK bytes (2 x 8 MiB, huge pages, made at the first direct
- * write), and the caller waits only when the ring is full; an idle writer fdatasyncs what it wrote
+ * REB__DIRECT_SLOTS x REB__DIRECT_CHUNK bytes (2 x 8 MiB, huge pages, faulted in by the writer
+ * thread when it starts: at reb__direct_prepare, else at the first direct write), and the caller
+ * waits only when the ring is full; an idle writer fdatasyncs what it wrote
  * (16 MiB or more), so that the commit's fsync is short. Functions returning int give 0 or an
  * errno (no message set: the caller names the file). */
 #define REB__DIRECT_ALIGN ((size_t)4096)
@@ -85,6 +86,9 @@ int reb__direct_create(reb__direct **out, const char *path);
  * every later block through the page cache: the same bytes. An earlier failure is returned
  * again (and nothing written). */
 int reb__direct_pwrite(reb__direct *d, const void *data, size_t n, off_t off);
+/* Start the writer thread now, so that it makes the ring while the caller computes (the caller
+ * expects large arrays). Nothing when it cannot start: the first write tries again. */
+void reb__direct_prepare(reb__direct *d);
 /* Wait until every queued block is written; the first failure's errno, or 0. NULL: 0. */
 int reb__direct_drain(reb__direct *d);
 /* 1 while blocks still go out with O_DIRECT (0 after a refusal). */

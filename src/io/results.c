@@ -816,6 +816,15 @@ static int reb__remember(reb_results *r, const reb_results_table *t, const char 
     return REB_OK;
 }
 
+int reb_results_expect(reb_results *r, size_t column_bytes)
+{
+    assert(r);
+    int rc = reb__results_usable(r);
+    if (rc) return rc;
+    if (r->dio && column_bytes >= REB__H5_DIRECT_MIN) reb__direct_prepare(r->dio);
+    return REB_OK;
+}
+
 int reb_results_add_table(reb_results *r, const reb_results_table *t)
 {
     assert(r && t);

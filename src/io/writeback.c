@@ -71,6 +71,7 @@ struct reb__direct {
     int stop;
     pthread_t thread;
     int started;
+    int ready;                   /* the thread has made the ring (ring NULL: it could not) */
     size_t skew;                 /* tests only: slots this many bytes off their alignment */
     pthread_mutex_t mu;
     pthread_cond_t cv;
@@ -79,7 +80,12 @@ struct reb__direct {
 static void *reb__direct_main(void *arg)
 {
     reb__direct *d = arg;
+    /* the ring's fresh pages are faulted in here, on this thread, while the caller goes on */
+    unsigned char *ring = reb__big_alloc(REB__DIRECT_SLOTS * REB__DIRECT_CHUNK + REB__DIRECT_ALIGN);
     pthread_mutex_lock(&d->mu);
+    d->ring = ring;
+    d->ready = 1;
+    pthread_cond_broadcast(&d->cv);
     for (;;) {
         while (d->count == 0 && !d->stop) pthread_cond_wait(&d->cv, &d->mu);
         if (d->count == 0) break;
@@ -149,20 +155,27 @@ int reb__direct_create(reb__direct **out, const char *path)
 #endif
 }
 
-/* The ring and the thread, at the first direct write (small results never need them). */
+/* The thread, which makes the ring: at reb__direct_prepare or at the first direct write (small
+ * results never need them). 0, or the errno of pthread_create. */
 static int reb__direct_start(reb__direct *d)
 {
     if (d->started) return 0;
-    d->ring = reb__big_alloc(REB__DIRECT_SLOTS * REB__DIRECT_CHUNK + REB__DIRECT_ALIGN);
-    if (!d->ring) return ENOMEM;
     int e = pthread_create(&d->thread, NULL, reb__direct_main, d);
-    if (e) {
-        reb__big_free(d->ring);
-        d->ring = NULL;
-        return e;
-    }
+    if (e) return e;
     d->started = 1;
     return 0;
+}
+
+void reb__direct_prepare(reb__direct *d) { (void)reb__direct_start(d); }
+
+/* Waits until the thread has made the ring; 1 when there is one. */
+static int reb__direct_ring(reb__direct *d)
+{
+    pthread_mutex_lock(&d->mu);
+    while (!d->ready) pthread_cond_wait(&d->cv, &d->mu);
+    int have = d->ring != NULL;
+    pthread_mutex_unlock(&d->mu);
+    return have;
 }
 
 int reb__direct_pwrite(reb__direct *d, const void *data, size_t n, off_t off)
@@ -176,7 +189,7 @@ int reb__direct_pwrite(reb__direct *d, const void *data, size_t n, off_t off)
     if (e) return e;
     /* whole blocks through the ring; the rest through the page cache here */
     size_t whole = direct && off % (off_t)REB__DIRECT_ALIGN == 0 ? n / REB__DIRECT_ALIGN * REB__DIRECT_ALIGN : 0;
-    if (whole && (e = reb__direct_start(d)) != 0) whole = 0; /* no ring: all through the page cache */
+    if (whole && (reb__direct_start(d) != 0 || !reb__direct_ring(d))) whole = 0; /* no ring: the page cache */
     for (size_t done = 0; done < whole;) {
         const size_t k = whole - done < REB__DIRECT_CHUNK ? whole - done : REB__DIRECT_CHUNK;
         pthread_mutex_lock(&d->mu);
