@@ -96,7 +96,6 @@ add_executable(rebsim_cli ${REB_CLI_SOURCES})
 set_target_properties(rebsim_cli PROPERTIES OUTPUT_NAME rebsim)
 target_include_directories(rebsim_cli PRIVATE ${CMAKE_SOURCE_DIR}/cli)
 target_compile_options(rebsim_cli PRIVATE ${REB_WARNINGS})
-target_link_libraries(rebsim_cli PRIVATE rebsim_static)
 
 # --- dataset module (owner: helper "dataset"): src/dataset/*.c, HDF5 (required), MPI (optional).
 #     HDF5 is used from one thread only, so the serial library is enough. MPI only touches the CLI
@@ -130,6 +129,38 @@ if(REB_MPI)
   target_compile_definitions(rebsim_cli PRIVATE REB_HAVE_MPI=1)
 endif()
 # --- end of the dataset block
+
+# --- the program's start-up: HDF5 and libmatio linked statically into `rebsim` where Debian ships
+# their archives (libhdf5-dev, libmatio-dev). Debian's shared libhdf5 needs libcurl (for its S3
+# driver, which rebsim never uses) and with it some 30 more shared libraries (TLS, Kerberos,
+# LDAP, ...) that every run of the program loaded and relocated: `rebsim --version` took 39 ms,
+# 18 ms with the archives (perf stat -r 20), a gain for every command a user or a script runs. The
+# archives bring only the objects rebsim calls. The installed libraries (librebsim.so/.a) keep
+# the shared HDF5 and libmatio, so that a process with h5py or another HDF5 user has one HDF5.
+option(REB_CLI_STATIC_HDF5 "Link HDF5 and libmatio statically into the rebsim program" ON)
+if(REB_CLI_STATIC_HDF5)
+  find_library(REB_MATIO_ARCHIVE NAMES libmatio.a HINTS ${MATIO_LIBRARY_DIRS})
+  find_library(REB_HDF5_ARCHIVE NAMES libhdf5.a HINTS ${HDF5_LIBRARY_DIRS}
+               PATHS /usr/lib/${CMAKE_LIBRARY_ARCHITECTURE}/hdf5/serial NO_DEFAULT_PATH)
+  find_library(REB_SZ_LIB NAMES sz)
+  find_library(REB_AEC_LIB NAMES aec)
+  if(REB_MATIO_ARCHIVE AND REB_HDF5_ARCHIVE AND REB_SZ_LIB AND REB_AEC_LIB)
+    message(STATUS "rebsim program: HDF5 and libmatio linked statically (${REB_HDF5_ARCHIVE})")
+    add_library(rebsim_cli_lib STATIC $<TARGET_OBJECTS:rebsim_obj>)
+    set_target_properties(rebsim_cli_lib PROPERTIES OUTPUT_NAME rebsim_cli)
+    target_include_directories(rebsim_cli_lib PUBLIC ${CMAKE_SOURCE_DIR}/include)
+    set(REB_CLI_DEPS ${REB_DEPS})
+    list(REMOVE_ITEM REB_CLI_DEPS PkgConfig::MATIO)
+    # libmatio before HDF5 (it calls HDF5 for v7.3 files), HDF5 before its own dependencies
+    target_link_libraries(rebsim_cli_lib PUBLIC ${REB_CLI_DEPS} ${REB_MATIO_ARCHIVE} ${REB_HDF5_ARCHIVE}
+                          ${REB_SZ_LIB} ${REB_AEC_LIB} PkgConfig::ZLIB ${CMAKE_DL_LIBS} Threads::Threads m)
+    target_link_libraries(rebsim_cli PRIVATE rebsim_cli_lib)
+  else()
+    target_link_libraries(rebsim_cli PRIVATE rebsim_static)
+  endif()
+else()
+  target_link_libraries(rebsim_cli PRIVATE rebsim_static)
+endif()
 
 # --- tests: one executable and one ctest entry per tests/test_<module>.c
 if(BUILD_TESTING)
