@@ -509,6 +509,57 @@ static void test_filtfilt_threads_and_blocks(void **state)
     free(u);
 }
 
+/* The envelope chain with a kept copy of the band-selected record (the pipeline's short records)
+ * and recomputing it block by block (long records, the public object): the same bits, at 1 and 2
+ * threads, with a band-pass (two filters recomputed) and squared. */
+typedef struct {
+    const double *x;
+} keep_src;
+
+static int keep_fill(void *ctx, size_t j0, size_t len, double *out, unsigned worker)
+{
+    (void)worker;
+    memcpy(out, ((const keep_src *)ctx)->x + j0, len * sizeof *out);
+    return REB_OK;
+}
+
+static void test_envchain_keep(void **state)
+{
+    (void)state;
+    const size_t n = 5 * REB__FBLK + 4321;
+    double *x = test_calloc_d(n);
+    for (size_t i = 0; i < n; i++)
+        x[i] = sin(0.9 * (double)i) * (1.0 + 0.5 * cos(0.004 * (double)i)) + 0.2 * sin(0.05 * (double)i);
+    keep_src ks = {x};
+    reb__source src = {keep_fill, &ks};
+    double *keep = test_calloc_d(n);
+    for (int v = 0; v < 4; v++) {
+        reb_envelope_config c = reb_envelope_config_default(n, 25000.0);
+        if (v & 1) c.bp_hi_hz = 6000.0;
+        if (v & 2) c.kind = REB_ENVELOPE_SQUARED;
+        double *amp[4], *buf[4];
+        for (int r = 0; r < 4; r++) {
+            reb__envchain *e = NULL;
+            const unsigned threads = r % 2 ? 2 : 1;
+            assert_int_equal(reb__envchain_create(&e, &c, threads, r >= 2 ? keep : NULL), REB_OK);
+            buf[r] = test_calloc_d(n + 2);
+            amp[r] = test_calloc_d(n / 2 + 1);
+            assert_int_equal(reb__envchain_run(e, &src, buf[r], amp[r], threads, NULL), REB_OK);
+            reb__envchain_destroy(e);
+        }
+        for (int r = 1; r < 4; r++) assert_memory_equal(amp[0], amp[r], (n / 2 + 1) * sizeof *amp[0]);
+        double peak = 0.0;
+        for (size_t k = 1; k < n / 2 + 1; k++) peak = fmax(peak, amp[0][k]);
+        assert_true(peak > 0.01); /* the 0.004 rad/sample modulation is there: not a vacuous comparison */
+        for (int r = 0; r < 4; r++) {
+            free(buf[r]);
+            free(amp[r]);
+        }
+    }
+    free(keep);
+    free(x);
+}
+
 static void test_invalid(void **state)
 {
     (void)state;
@@ -581,6 +632,7 @@ int main(void)
         cmocka_unit_test(test_filtfilt_threads_and_blocks),
         cmocka_unit_test(test_filtfilt_segments),
         cmocka_unit_test(test_filter_lanes),
+        cmocka_unit_test(test_envchain_keep),
         cmocka_unit_test(test_invalid),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

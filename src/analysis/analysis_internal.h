@@ -129,17 +129,22 @@ typedef struct {
 
 typedef struct reb__envchain reb__envchain;
 
-/* The chain of envelope.h for records of cfg->n samples, for up to `threads` workers. Returns the
- * codes of reb_envelope_create. */
-int reb__envchain_create(reb__envchain **out, const reb_envelope_config *cfg, unsigned threads);
+/* The chain of envelope.h for records of cfg->n samples, for up to `threads` workers. keep[n]
+ * (the caller's, NULL = none): the band-selected record is copied there before its transform, and
+ * |x + j h| reads x from it instead of filling and filtering the record a second time (the
+ * resampling of an angle record, the high-pass), for records whose copy the caller can afford;
+ * its contents are overwritten by every run, and the chain then needs no scratch blocks of its
+ * own. Returns the codes of reb_envelope_create. */
+int reb__envchain_create(reb__envchain **out, const reb_envelope_config *cfg, unsigned threads, double *keep);
 void reb__envchain_destroy(reb__envchain *e);
 size_t reb__envchain_n(const reb__envchain *e);
 /* The chain's transform of n (for other spectra of the same length in the same buffer). */
 reb__rfft *reb__envchain_rfft(reb__envchain *e);
 /* Steps 1-4 of envelope.h on the record of src, in buf[reb__rfft_buflen(n)] (caller's work
  * buffer, overwritten); amp[n/2 + 1] (may be NULL: no spectrum) its envelope spectrum. The record
- * is filled twice (the second time block by block, to form |x + j h| without a copy of x). The
- * same bits at any thread count. Returns REB_OK, REB_EINVAL (a NaN/infinite input sample, an
+ * is filled twice (the second time block by block, to form |x + j h| without a copy of x), unless
+ * a keep buffer was given to reb__envchain_create. The same bits at any thread count, and with or
+ * without a keep buffer. Returns REB_OK, REB_EINVAL (a NaN/infinite input sample, an
  * envelope overflow), or the codes of src->fill and of the hooks. */
 int reb__envchain_run(reb__envchain *e, const reb__source *src, double *buf, double *amp, unsigned threads,
                       const reb__env_hooks *hooks);

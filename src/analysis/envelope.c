@@ -681,6 +681,7 @@ struct reb__envchain {
     unsigned workers;
     size_t lanes, slot;  /* blocks per worker at once (reb__env_magnitude), samples of each (<= REB__FBLK) */
     double *scratch;     /* [workers x lanes x slot] those blocks of every worker */
+    double *keep;        /* [n] the caller's copy of the band-selected record, or NULL */
 };
 
 reb_envelope_config reb_envelope_config_default(size_t n, double fs_hz)
@@ -723,7 +724,7 @@ void reb__envchain_destroy(reb__envchain *e)
     free(e);
 }
 
-int reb__envchain_create(reb__envchain **out, const reb_envelope_config *cfg, unsigned threads)
+int reb__envchain_create(reb__envchain **out, const reb_envelope_config *cfg, unsigned threads, double *keep)
 {
     assert(out && cfg);
     *out = NULL;
@@ -768,8 +769,9 @@ int reb__envchain_create(reb__envchain **out, const reb_envelope_config *cfg, un
     e->part = reb__malloc_array(e->nblk, sizeof *e->part);
     e->lanes = e->nblk < REB__LANES ? e->nblk : REB__LANES;
     e->slot = n < REB__FBLK ? n : REB__FBLK;
-    e->scratch = reb__big_malloc_array((size_t)e->workers * e->lanes * e->slot, sizeof *e->scratch);
-    if (!e->ck_mem || !e->part || !e->scratch) goto fail;
+    e->keep = keep;
+    if (!keep) e->scratch = reb__big_malloc_array((size_t)e->workers * e->lanes * e->slot, sizeof *e->scratch);
+    if (!e->ck_mem || !e->part || (!keep && !e->scratch)) goto fail;
     e->ck_hp = (reb__ckpt){REB__FBLK, e->ck_mem, e->ck_mem + e->nblk};
     e->ck_bp = (reb__ckpt){REB__FBLK, e->ck_mem + 2 * e->nblk, e->ck_mem + 3 * e->nblk};
     if ((rc = reb__rfft_create(&e->fft, n, e->workers))) goto fail;
@@ -817,7 +819,8 @@ static int reb__env_magnitude(void *ctx, size_t g, unsigned worker)
     const size_t nb = b0 + REB__LANES <= e->nblk ? REB__LANES : e->nblk - b0;
     double *u[REB__LANES];
     int full = 0;
-    for (size_t l = 0; l < nb; l++) {
+    for (size_t l = 0; l < nb && e->keep; l++) u[l] = e->keep + (b0 + l) * REB__FBLK;
+    for (size_t l = 0; l < nb && !e->keep; l++) {
         const size_t b = b0 + l, len = reb__blk_len(n, b);
         u[l] = e->scratch + ((size_t)worker * e->lanes + l) * e->slot;
         int rc = J->src->fill(J->src->ctx, b * REB__FBLK, len, u[l], worker);
@@ -826,7 +829,7 @@ static int reb__env_magnitude(void *ctx, size_t g, unsigned worker)
     }
     reb_filter *const flt[2] = {e->hp, e->bp_lp};
     const reb__ckpt *const ck[2] = {&e->ck_hp, &e->ck_bp};
-    for (int i = 0; i < 2; i++) {
+    for (int i = 0; i < 2 && !e->keep; i++) {
         if (!flt[i]) continue;
         if (full) reb__filtfilt_blocks(flt[i], ck[i], b0, u, REB__FBLK, full);
         if ((size_t)full < nb) reb__filtfilt_block(flt[i], ck[i], b0 + nb - 1, u[nb - 1], reb__blk_len(n, b0 + nb - 1));
@@ -843,6 +846,15 @@ static int reb__env_magnitude(void *ctx, size_t g, unsigned worker)
             hb[i] = squared ? m2 : sqrt(m2);
         }
     }
+    return REB_OK;
+}
+
+static int reb__env_keep(void *ctx, size_t b, unsigned worker)
+{
+    (void)worker;
+    const reb__envjob *J = ctx;
+    const size_t j0 = b * REB__FBLK;
+    memcpy(J->e->keep + j0, J->buf + j0, reb__blk_len(J->e->cfg.n, b) * sizeof *J->buf);
     return REB_OK;
 }
 
@@ -899,7 +911,8 @@ int reb__envchain_run(reb__envchain *e, const reb__source *src, double *buf, dou
     if (e->bp_lp && (rc = reb__filtfilt_run(e->bp_lp, buf, buf, n, threads, &e->ck_bp))) return rc;
 
     /* 2. Hilbert transform by FFT: H{x} = IDFT(-j sgn(k) X_k); DC and Nyquist carry no
-     * quadrature part. The inverse returns n H{x}; x is recomputed block by block. */
+     * quadrature part. The inverse returns n H{x}; x is recomputed block by block (or kept). */
+    if (e->keep) (void)reb__par_for(threads, e->nblk, reb__env_keep, &J);
     reb__rfft_forward(e->fft, buf, threads);
     reb__rfft_hilbert(e->fft, buf, threads);
     reb__rfft_inverse(e->fft, buf, threads);
@@ -952,7 +965,7 @@ int reb_envelope_create(reb_envelope **out, const reb_envelope_config *cfg)
     *out = NULL;
     reb_envelope *e = calloc(1, sizeof *e);
     if (!e) return reb__error(REB_ENOMEM, "out of memory (envelope)");
-    int rc = reb__envchain_create(&e->ch, cfg, 1);
+    int rc = reb__envchain_create(&e->ch, cfg, 1, NULL);
     if (rc == REB_OK && !(e->buf = reb__rfft_buf_alloc(cfg->n))) rc = REB_ENOMEM;
     if (rc) {
         reb_envelope_destroy(e);

@@ -380,7 +380,7 @@ int reb_order_create(reb_order_analysis **out, const reb_order_config *cfg, size
     (void)reb__order_envelope_config(cfg, len, &ec, &spr);
     o->spr = spr;
     o->df = o->spr / (double)len;
-    if ((rc = reb__envchain_create(&o->ch, &ec, 1))) {
+    if ((rc = reb__envchain_create(&o->ch, &ec, 1, NULL))) {
         reb__error_context(rc, "order envelope (cut-offs %g / %g order, %g samples/rev): ", ec.hp_hz,
                            ec.lp_hz, o->spr);
         goto fail;

@@ -62,6 +62,7 @@ struct reb_pipeline {
     double *buf;
     size_t buf_samples;
     double *amp;
+    double *keep;             /* [buf_samples] the band-selected record kept by the envelope chain, or NULL */
     /* progress */
     double work_total, work_done;
     /* band selection, pre-whitening, diagnosis */
@@ -452,20 +453,31 @@ static void reb__advance(reb_pipeline *p, double units, const char *stage)
     p->cfg.progress(p->cfg.progress_ctx, f < 1.0 ? f : 1.0, stage);
 }
 
-/* The work buffer of L samples and the amplitudes of its spectrum, grown when needed. */
+/* Records of up to this many bytes keep a copy of their band-selected samples for the envelope
+ * (the keep buffer of reb__envchain_create) instead of resampling and filtering them a second time
+ * (a 60 s record's angle records: 2.4 M samples, a 19 MB copy). Longer records recompute, so that
+ * memory stays within the per-sample bound (analysis.h). */
+#define REB__KEEP_MAX_BYTES ((size_t)32 << 20)
+
+/* The work buffer of L samples and the amplitudes of its spectrum (and the kept record), grown
+ * when needed. */
 static int reb__work(reb_pipeline *p, size_t L)
 {
     if (p->buf && p->buf_samples >= L) return REB_OK;
     reb__rfft_buf_free(p->buf);
     reb__big_free(p->amp);
+    reb__big_free(p->keep);
     p->buf_samples = 0;
     p->amp = NULL;
+    p->keep = NULL;
     if (!(p->buf = reb__rfft_buf_alloc(L))) return REB_ENOMEM;
     if (!(p->amp = reb__big_alloc((L / 2 + 1) * sizeof *p->amp))) {
         reb__rfft_buf_free(p->buf);
         p->buf = NULL;
         return REB_ENOMEM;
     }
+    /* without it (too long, or no memory for it) the record is recomputed: the same results */
+    if (L <= REB__KEEP_MAX_BYTES / sizeof *p->keep && !(p->keep = reb__big_alloc(L * sizeof *p->keep))) reb_clear_error();
     p->buf_samples = L;
     return REB_OK;
 }
@@ -1168,7 +1180,7 @@ static int reb__step_set(reb_pipeline *p, reb_pipeline_set *S, const reb__sample
     double spr;
     int rc = reb__resampler_create(&rs, &oc.resample, n, t, m_used, p->threads);
     if (rc == REB_OK) rc = reb__order_envelope_config(&oc, S->angle_samples, &ec, &spr);
-    if (rc == REB_OK && (rc = reb__envchain_create(&ch, &ec, p->threads)))
+    if (rc == REB_OK && (rc = reb__envchain_create(&ch, &ec, p->threads, p->keep)))
         reb__error_context(rc, "order envelope (cut-offs %g / %g order, %g samples/rev): ", ec.hp_hz, ec.lp_hz, spr);
     if (rc == REB_OK) rc = reb__resampler_prepare(rs, sig, p->threads);
     if (rc == REB_OK) {
@@ -1374,7 +1386,7 @@ static int reb__run(reb_pipeline *p, const reb_pipeline_input *in)
     ec.window = p->cfg.spectrum.window;
     reb__envchain *ch = NULL;
     if ((rc = reb__cancelled(p, "the record spectrum"))) return rc;
-    if ((rc = reb__envchain_create(&ch, &ec, p->threads))) return rc;
+    if ((rc = reb__envchain_create(&ch, &ec, p->threads, p->keep))) return rc;
     reb__transform(p, "record", R->samples_used, reb__envchain_rfft(ch));
     rc = reb__step_time(p, in, ch, &sig, &esig);
     reb__envchain_destroy(ch);
@@ -1412,6 +1424,7 @@ void reb_pipeline_destroy(reb_pipeline *p)
     free(p->kept);
     reb__rfft_buf_free(p->buf);
     reb__big_free(p->amp);
+    reb__big_free(p->keep);
     reb__big_free(p->white);
     free(p);
 }
