@@ -509,7 +509,7 @@ static double reb__false_alarm(double t2, size_t M, size_t m, const gsl_integrat
 /* t with P_fa(t) = p, by bisection on t^2 in [0, 400] (44 steps: to 2e-11) (P_fa falls with t). Fixed-order
  * Gauss-Legendre (REB__FA_NODES nodes: the integrand is smooth over the beta density's span; GSL's adaptive
  * routines could call GSL's process-wide error handler, which aborts). */
-static int reb__floor_threshold(size_t M, size_t m, double p, double *t_out)
+static int reb__floor_threshold_compute(size_t M, size_t m, double p, double *t_out)
 {
     gsl_integration_glfixed_table *w = gsl_integration_glfixed_table_alloc(REB__FA_NODES);
     if (!w) return reb__error(REB_ENOMEM, "sharpness: out of memory for the floor threshold");
@@ -522,6 +522,36 @@ static int reb__floor_threshold(size_t M, size_t m, double p, double *t_out)
     gsl_integration_glfixed_table_free(w);
     *t_out = sqrt(0.5 * (lo + hi));
     return REB_OK;
+}
+
+/* The threshold depends on (M, m, p) only, and a spectrum's harmonics mostly share one band width:
+ * the last few values are remembered per thread (44 integrals each, some 0.5 ms), which changes no
+ * result. */
+#define REB__FA_MEMO 8
+static _Thread_local struct {
+    size_t M, m;
+    double p, t;
+} reb__fa_memo[REB__FA_MEMO];
+static _Thread_local unsigned reb__fa_memo_n, reb__fa_memo_next;
+
+static int reb__floor_threshold(size_t M, size_t m, double p, double *t_out)
+{
+    for (unsigned i = 0; i < reb__fa_memo_n; i++)
+        if (reb__fa_memo[i].M == M && reb__fa_memo[i].m == m && reb__fa_memo[i].p == p) {
+            *t_out = reb__fa_memo[i].t;
+            return REB_OK;
+        }
+    int rc = reb__floor_threshold_compute(M, m, p, t_out);
+    if (rc == REB_OK) {
+        unsigned i = reb__fa_memo_next;
+        reb__fa_memo[i].M = M;
+        reb__fa_memo[i].m = m;
+        reb__fa_memo[i].p = p;
+        reb__fa_memo[i].t = *t_out;
+        reb__fa_memo_next = (i + 1) % REB__FA_MEMO;
+        if (reb__fa_memo_n < REB__FA_MEMO) reb__fa_memo_n++;
+    }
+    return rc;
 }
 
 int reb_sharpness_measure(const double *amp, size_t n_bins, double df, double center,

@@ -5,6 +5,7 @@
 
 #include <assert.h>
 #include <fftw3.h>
+#include <gsl/gsl_statistics_double.h>
 #include <limits.h>
 #include <math.h>
 #include <stdlib.h>
@@ -57,18 +58,12 @@ int reb__check_increasing(const double *t, size_t n, const char *what)
     return REB_OK;
 }
 
-static int reb__cmp_double(const void *a, const void *b)
-{
-    double x = *(const double *)a, y = *(const double *)b;
-    return (x > y) - (x < y);
-}
-
 double reb__median(const double *x, size_t n, double *tmp)
 {
     assert(n >= 1);
     memcpy(tmp, x, n * sizeof *tmp);
-    qsort(tmp, n, sizeof *tmp, reb__cmp_double);
-    return (n % 2) ? tmp[n / 2] : 0.5 * (tmp[n / 2 - 1] + tmp[n / 2]);
+    /* GSL's quickselect (tmp reordered): the value of a full sort's middle, in O(n) */
+    return gsl_stats_median(tmp, 1, n);
 }
 
 size_t reb_spectrum_len(size_t n) { return n == 0 ? 0 : n / 2 + 1; }
