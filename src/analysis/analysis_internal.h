@@ -204,9 +204,11 @@ typedef struct {
 int reb__welch_samples(reb_welch *w, const reb__samples *src, size_t n, double *out, size_t *n_segments);
 
 /* The resampler for up to `threads` workers (a spline window of scratch each); as the public
- * reb_resampler_create otherwise. */
+ * reb_resampler_create otherwise. scratch: reb__resampler_scratch_len(threads) doubles of the
+ * caller's (a pipeline's, reused by the resamplers of its marker sets; NULL = its own). */
 int reb__resampler_create(reb_resampler **out, const reb_resample_config *cfg, size_t n, const double *t_s,
-                          size_t m, unsigned threads);
+                          size_t m, unsigned threads, double *scratch);
+size_t reb__resampler_scratch_len(unsigned threads);
 /* With an anti-alias filter: filter the whole signal into the resampler's copy (must precede fill). */
 int reb__resampler_prepare(reb_resampler *r, const reb__samples *src, unsigned threads);
 /* Angle samples j0 .. j0 + len - 1 of the signal src into out (as reb_resampler_execute gives

@@ -44,6 +44,7 @@ struct reb_resampler {
     reb_filter *aa;
     unsigned workers;
     double *scratch;   /* [workers] x 2 (REB__SPAN_MAX + 2 margin + 4): window values, coefficients */
+    int own_scratch;   /* scratch allocated here (else the caller's) */
 };
 
 struct reb_order_analysis {
@@ -227,8 +228,13 @@ int reb__resampler_prepare(reb_resampler *r, const reb__samples *src, unsigned t
     return reb__filtfilt_run(r->aa, r->work, r->work, r->n, threads, NULL);
 }
 
+size_t reb__resampler_scratch_len(unsigned threads)
+{
+    return (size_t)(threads ? threads : 1) * 2 * (REB__SPAN_MAX + 2 * REB__SPLINE_MARGIN + 4);
+}
+
 int reb__resampler_create(reb_resampler **out, const reb_resample_config *cfg, size_t n, const double *t_s,
-                          size_t m, unsigned threads)
+                          size_t m, unsigned threads, double *scratch)
 {
     assert(out && cfg && (t_s || m == 0));
     *out = NULL;
@@ -270,8 +276,8 @@ int reb__resampler_create(reb_resampler **out, const reb_resample_config *cfg, s
     r->t_mark = reb__malloc_array(m, sizeof *r->t_mark);
     r->slope = reb__malloc_array(m, sizeof *r->slope);
     r->u = reb__malloc_array(cfg->samples_per_cycle, sizeof *r->u);
-    r->scratch = reb__big_alloc((size_t)r->workers * 2 * (REB__SPAN_MAX + 2 * REB__SPLINE_MARGIN + 4) *
-                                sizeof *r->scratch);
+    r->own_scratch = !scratch;
+    r->scratch = scratch ? scratch : reb__big_alloc(reb__resampler_scratch_len(r->workers) * sizeof *r->scratch);
     if (!r->t_mark || !r->slope || !r->u || !r->scratch) goto fail;
     memcpy(r->t_mark, t_s, m * sizeof *t_s);
     for (size_t i = 0; i < cfg->samples_per_cycle; i++) r->u[i] = (double)i / (double)cfg->samples_per_cycle;
@@ -302,7 +308,7 @@ fail:
 int reb_resampler_create(reb_resampler **out, const reb_resample_config *cfg, size_t n,
                          const double *t_s, size_t m)
 {
-    return reb__resampler_create(out, cfg, n, t_s, m, 1);
+    return reb__resampler_create(out, cfg, n, t_s, m, 1, NULL);
 }
 
 void reb_resampler_destroy(reb_resampler *r)
@@ -310,7 +316,7 @@ void reb_resampler_destroy(reb_resampler *r)
     if (!r) return;
     reb_filter_destroy(r->aa);
     free(r->work);
-    reb__big_free(r->scratch);
+    if (r->own_scratch) reb__big_free(r->scratch);
     free(r->u);
     free(r->slope);
     free(r->t_mark);

@@ -63,6 +63,7 @@ struct reb_pipeline {
     size_t buf_samples;
     double *amp;
     double *keep;             /* [buf_samples] the band-selected record kept by the envelope chain, or NULL */
+    double *rs_scratch;       /* the marker sets' resampler scratch (reb__resampler_scratch_len), or NULL */
     /* progress */
     double work_total, work_done;
     /* band selection, pre-whitening, diagnosis */
@@ -1178,7 +1179,10 @@ static int reb__step_set(reb_pipeline *p, reb_pipeline_set *S, const reb__sample
     reb__envchain *ch = NULL;
     reb_envelope_config ec;
     double spr;
-    int rc = reb__resampler_create(&rs, &oc.resample, n, t, m_used, p->threads);
+    /* one scratch for every set's resampler (made once: fresh memory is costly to fault in) */
+    if (!p->rs_scratch && !(p->rs_scratch = reb__big_alloc(reb__resampler_scratch_len(p->threads) * sizeof(double))))
+        return reb__error_context(REB_ENOMEM, "%s order tracking: ", S->label);
+    int rc = reb__resampler_create(&rs, &oc.resample, n, t, m_used, p->threads, p->rs_scratch);
     if (rc == REB_OK) rc = reb__order_envelope_config(&oc, S->angle_samples, &ec, &spr);
     if (rc == REB_OK && (rc = reb__envchain_create(&ch, &ec, p->threads, p->keep)))
         reb__error_context(rc, "order envelope (cut-offs %g / %g order, %g samples/rev): ", ec.hp_hz, ec.lp_hz, spr);
@@ -1425,6 +1429,7 @@ void reb_pipeline_destroy(reb_pipeline *p)
     reb__rfft_buf_free(p->buf);
     reb__big_free(p->amp);
     reb__big_free(p->keep);
+    reb__big_free(p->rs_scratch);
     reb__big_free(p->white);
     free(p);
 }
