@@ -11,7 +11,9 @@
 #include <unistd.h>
 
 #include "core/bigmem.h"
+#include "core/parallel.h"
 #include "io/io_internal.h"
+#include "rebsim/error.h"
 
 void reb__writeback_start(int fd)
 {
@@ -178,6 +180,24 @@ static int reb__direct_ring(reb__direct *d)
     return have;
 }
 
+/* A chunk copied into its ring slot in pieces of 1 MiB on the cores (the pipeline's worker pool
+ * when one is bound): one core's memcpy of a 19 MB table was some 4 ms of the caller's thread. */
+#define REB__COPY_PIECE ((size_t)1 << 20)
+typedef struct {
+    unsigned char *to;
+    const unsigned char *from;
+    size_t n;
+} reb__copy_job;
+
+static int reb__copy_piece(void *ctx, size_t i, unsigned worker)
+{
+    (void)worker;
+    const reb__copy_job *J = ctx;
+    const size_t at = i * REB__COPY_PIECE, len = J->n - at < REB__COPY_PIECE ? J->n - at : REB__COPY_PIECE;
+    memcpy(J->to + at, J->from + at, len);
+    return REB_OK;
+}
+
 int reb__direct_pwrite(reb__direct *d, const void *data, size_t n, off_t off)
 {
     const unsigned char *p = data;
@@ -198,7 +218,9 @@ int reb__direct_pwrite(reb__direct *d, const void *data, size_t n, off_t off)
         const size_t s = (d->head + d->count) % REB__DIRECT_SLOTS;
         pthread_mutex_unlock(&d->mu);
         if (e) return e;
-        memcpy(d->ring + s * REB__DIRECT_CHUNK + d->skew, p + done, k); /* the slot is ours until queued */
+        reb__copy_job cj = {d->ring + s * REB__DIRECT_CHUNK + d->skew, p + done, k}; /* the slot is ours until queued */
+        const unsigned threads = reb__threads_resolve(0);
+        (void)reb__par_for(threads < 4 ? threads : 4, (k + REB__COPY_PIECE - 1) / REB__COPY_PIECE, reb__copy_piece, &cj);
         pthread_mutex_lock(&d->mu);
         d->len[s] = k;
         d->off[s] = off + (off_t)done;
