@@ -3,6 +3,7 @@
 #include "core/parallel.h"
 
 #include <pthread.h>
+#include <stdatomic.h>
 #include <stdlib.h>
 #include <string.h>
 #include <unistd.h>
@@ -29,7 +30,8 @@ typedef struct {
     void *ctx;
     unsigned threads;
     size_t lo[REB__MAX_THREADS], hi[REB__MAX_THREADS];
-    size_t inflight; /* items taken and not finished */
+    atomic_size_t inflight; /* items taken and not finished (changed under the mutex; the pool's
+                               caller watches it without the mutex before it sleeps) */
     size_t fail_item;
     int fail_rc;
     char msg[REB__MSG];
@@ -44,7 +46,7 @@ static void reb__loop_init(reb__loop *L, unsigned threads, size_t n, int (*fn)(v
         L->lo[w] = n * w / threads;
         L->hi[w] = n * (w + 1) / threads;
     }
-    L->inflight = 0;
+    atomic_init(&L->inflight, 0);
     L->fail_item = 0;
     L->fail_rc = REB_OK;
     L->msg[0] = '\0';
@@ -113,6 +115,8 @@ struct reb__pool {
     pthread_cond_t done; /* the last item in flight finished */
     reb__loop loop;      /* the current loop (threads = 0 between loops) */
     int running, quit;
+    atomic_ulong posted; /* loops posted (changed under mu; read without it by spinning workers) */
+    atomic_int stop;     /* quit, readable without mu */
     unsigned workers;    /* threads started */
     pthread_t th[REB__MAX_THREADS];
 };
@@ -124,6 +128,21 @@ typedef struct {
 
 static _Thread_local reb__pool *reb__bound;
 
+/* How long a worker that ran out of items watches for the next loop before it sleeps on the
+ * condition variable. A run's loops come in quick succession (some 90 in a 60 s analysis, with
+ * short serial steps between them): a parked thread costs a futex wake-up and, on a VM, the
+ * idle virtual CPU's wake-up at every loop. About 0.1 ms (iterations of a pause). */
+#ifndef REB__POOL_SPIN
+#define REB__POOL_SPIN 4000
+#endif
+
+static inline void reb__cpu_relax(void)
+{
+#if defined(__x86_64__) || defined(__i386__)
+    __asm__ __volatile__("pause");
+#endif
+}
+
 static void *reb__pool_main(void *arg)
 {
     reb__pool_arg a = *(reb__pool_arg *)arg;
@@ -134,7 +153,14 @@ static void *reb__pool_main(void *arg)
         reb__loop_work(&P->loop, &P->mu, a.worker);
         if (P->loop.inflight == 0) pthread_cond_signal(&P->done);
         if (P->quit) break;
-        pthread_cond_wait(&P->go, &P->mu);
+        const unsigned long seen = atomic_load_explicit(&P->posted, memory_order_relaxed);
+        pthread_mutex_unlock(&P->mu);
+        for (int i = 0; i < REB__POOL_SPIN && atomic_load_explicit(&P->posted, memory_order_relaxed) == seen &&
+                        !atomic_load_explicit(&P->stop, memory_order_relaxed); i++)
+            reb__cpu_relax();
+        pthread_mutex_lock(&P->mu);
+        if (atomic_load_explicit(&P->posted, memory_order_relaxed) == seen && !P->quit)
+            pthread_cond_wait(&P->go, &P->mu);
     }
     pthread_mutex_unlock(&P->mu);
     return NULL;
@@ -145,6 +171,7 @@ void reb__pool_destroy(reb__pool *P)
     if (!P) return;
     pthread_mutex_lock(&P->mu);
     P->quit = 1;
+    atomic_store(&P->stop, 1);
     pthread_cond_broadcast(&P->go);
     pthread_mutex_unlock(&P->mu);
     for (unsigned k = 1; k <= P->workers; k++) pthread_join(P->th[k], NULL);
@@ -160,6 +187,9 @@ int reb__pool_create(reb__pool **out, unsigned workers)
     if (workers >= REB__MAX_THREADS) workers = REB__MAX_THREADS - 1;
     reb__pool *P = calloc(1, sizeof *P);
     if (!P) return reb__error(REB_ENOMEM, "out of memory (worker pool)");
+    atomic_init(&P->posted, 0);
+    atomic_init(&P->stop, 0);
+    atomic_init(&P->loop.inflight, 0);
     if (pthread_mutex_init(&P->mu, NULL) != 0) {
         free(P);
         return reb__error(REB_EINTERNAL, "cannot create a mutex");
@@ -204,9 +234,16 @@ static int reb__pool_run(reb__pool *P, unsigned threads, size_t n_items, int (*f
     pthread_mutex_lock(&P->mu);
     P->running = 1;
     reb__loop_init(&P->loop, threads, n_items, fn, ctx);
+    atomic_fetch_add_explicit(&P->posted, 1, memory_order_relaxed);
     pthread_cond_broadcast(&P->go);
     reb__loop_work(&P->loop, &P->mu, 0);
-    while (P->loop.inflight) pthread_cond_wait(&P->done, &P->mu);
+    if (atomic_load(&P->loop.inflight)) { /* the workers' last items: watch briefly, then sleep */
+        pthread_mutex_unlock(&P->mu);
+        for (int i = 0; i < REB__POOL_SPIN && atomic_load_explicit(&P->loop.inflight, memory_order_relaxed); i++)
+            reb__cpu_relax();
+        pthread_mutex_lock(&P->mu);
+    }
+    while (atomic_load(&P->loop.inflight)) pthread_cond_wait(&P->done, &P->mu);
     int rc = reb__loop_result(&P->loop);
     P->loop.threads = 0;
     P->running = 0;
