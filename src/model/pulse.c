@@ -11,6 +11,7 @@
 #include <gsl/gsl_rng.h>
 
 #include "core/error_internal.h"
+#include "core/parallel.h"
 
 #define PI 3.14159265358979323846
 
@@ -111,6 +112,32 @@ static int builtin_fs_error(double fs_hz)
                       fs_hz, REB_PULSE_BUILTIN_MIN_FS_HZ, REB_PULSE_BUILTIN_MAX_FS_HZ, modes[0].f_hz);
 }
 
+/* The sampled pulse in blocks of BUILTIN_BLOCK, and the 1 MHz peak search in BUILTIN_BLOCKS parts. */
+#define BUILTIN_BLOCK ((size_t)2048)
+#define BUILTIN_BLOCKS ((size_t)8)
+typedef struct {
+    mode_set ms;
+    double fs_hz, *out;
+    size_t n;
+    double peak[BUILTIN_BLOCKS];
+} builtin_job;
+
+static int builtin_block(void *ctx, size_t item, unsigned worker)
+{
+    (void)worker;
+    builtin_job *J = ctx;
+    if (item < BUILTIN_BLOCKS) {
+        double peak = 0.0;
+        for (size_t i = item * 10000 / BUILTIN_BLOCKS; i < (item + 1) * 10000 / BUILTIN_BLOCKS; i++)
+            peak = fmax(peak, fabs(clean_pulse(&J->ms, 1e-6 * (double)i)));
+        J->peak[item] = peak;
+        return REB_OK;
+    }
+    const size_t i0 = (item - BUILTIN_BLOCKS) * BUILTIN_BLOCK, i1 = i0 + BUILTIN_BLOCK < J->n ? i0 + BUILTIN_BLOCK : J->n;
+    for (size_t i = i0; i < i1; i++) J->out[i] = clean_pulse(&J->ms, (double)i / J->fs_hz);
+    return REB_OK;
+}
+
 int reb_pulse_builtin_fill(double fs_hz, double *out, size_t n)
 {
     assert(out);
@@ -118,13 +145,19 @@ int reb_pulse_builtin_fill(double fs_hz, double *out, size_t n)
     if (want == 0) return builtin_fs_error(fs_hz);
     if (n != want)
         return reb__error(REB_EINVAL, "built-in pulse: buffer of %zu samples, need %zu at %g Hz", n, want, fs_hz);
-    mode_set ms;
-    mode_set_init(&ms, fs_hz);
-    for (size_t i = 0; i < n; i++) out[i] = clean_pulse(&ms, (double)i / fs_hz);
+    builtin_job J;
+    mode_set_init(&J.ms, fs_hz);
+    J.fs_hz = fs_hz;
+    J.out = out;
+    J.n = n;
     /* Scale by the peak of the continuous curve (sampled at 1 MHz over the first 10 ms, where the
-     * peak lies), not of the samples, so every rate gets the same curve. */
+     * peak lies), not of the samples, so every rate gets the same curve. Both curves are sums of
+     * damped modes sample by sample (some 10 ms of complex exponentials at 25 kHz): computed in
+     * blocks on the cores, each sample as on one thread, the peak the largest block peak. */
+    const size_t items = BUILTIN_BLOCKS + (n + BUILTIN_BLOCK - 1) / BUILTIN_BLOCK;
+    (void)reb__par_for(reb__threads_resolve(0), items, builtin_block, &J);
     double peak = 0.0;
-    for (int i = 0; i < 10000; i++) peak = fmax(peak, fabs(clean_pulse(&ms, 1e-6 * (double)i)));
+    for (size_t b = 0; b < BUILTIN_BLOCKS; b++) peak = fmax(peak, J.peak[b]);
     gsl_rng *r = gsl_rng_alloc(gsl_rng_mt19937);
     if (!r) return reb__error(REB_ENOMEM, "built-in pulse: cannot allocate the noise generator");
     gsl_rng_set(r, noise_seed);
