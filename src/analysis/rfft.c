@@ -215,19 +215,23 @@ static int reb__fs_columns(void *ctx, size_t item, unsigned worker)
     for (size_t r = 0; r < N2; r++) memcpy(S + B * r, D + c0 + N1 * r, B * sizeof *S);
     if (!j->inverse) fftw_execute_dft(t->colf, S, S);
     size_t e[32];
+    double wr[32], wi[32];
     for (size_t b = 0; b < B; b++) e[b] = 0;
     const double sg = j->inverse ? -1.0 : 1.0;
     for (size_t r = 0; r < N2; r++) {
+        /* the row's twiddles first (table look-ups), then the products in a loop the compiler
+         * vectorises: the same operations on each element, the same bits */
         for (size_t b = 0; b < B; b++) {
-            double wr, wi;
-            reb__tw(t, 2 * e[b], &wr, &wi); /* W_M^e = W_n^(2e) */
-            wi *= sg;
-            double *z = S[b + B * r];
-            double zr = z[0] * wr - z[1] * wi, zi = z[0] * wi + z[1] * wr;
-            z[0] = zr;
-            z[1] = zi;
+            reb__tw(t, 2 * e[b], &wr[b], &wi[b]); /* W_M^e = W_n^(2e) */
+            wi[b] *= sg;
             e[b] += c0 + b;
             if (e[b] >= M) e[b] -= M;
+        }
+        double *z = S[B * r];
+        for (size_t b = 0; b < B; b++) {
+            const double zr = z[2 * b] * wr[b] - z[2 * b + 1] * wi[b], zi = z[2 * b] * wi[b] + z[2 * b + 1] * wr[b];
+            z[2 * b] = zr;
+            z[2 * b + 1] = zi;
         }
     }
     if (j->inverse) fftw_execute_dft(t->colb, S, S);
