@@ -264,11 +264,14 @@ static int reb__sndfile_exact(const char *path, const SF_INFO *info)
     return (unsigned long long)info->frames <= (unsigned long long)st.st_size / width;
 }
 
+#define REB__F32_BLOCK ((size_t)1 << 16)
+
 int reb__read_sndfile(const char *path, const reb_read_options *opt, double **x, size_t *n, double *fs_hz,
                       reb__read_info *ri)
 {
     SF_INFO info;
     double *buf = NULL, *y = NULL;
+    float *fbuf = NULL;
     int rc;
     memset(&info, 0, sizeof info);
     SNDFILE *sf = sf_open(path, SFM_READ, &info);
@@ -319,9 +322,21 @@ int reb__read_sndfile(const char *path, const reb_read_options *opt, double **x,
         rc = reb__error(REB_EIO, "%s: cannot seek to frame %zu: %s", path, i0, sf_strerror(sf));
         goto done;
     }
+    /* One channel of float32 samples (WAV/AIFF/CAF/W64 IEEE float, what rebsim generate writes):
+     * read as floats and widened here (exact, the same values as libsndfile's float -> double
+     * path), in blocks of REB__F32_BLOCK through a small buffer; libsndfile converts to double
+     * through 8 KiB reads and a scalar loop: 3.3 ms against 1.5 ms for a 6 MB file. */
+    const int f32 = in_place && (info.format & SF_FORMAT_SUBMASK) == SF_FORMAT_FLOAT;
+    if (f32 && !(fbuf = reb__malloc_array(REB__F32_BLOCK, sizeof *fbuf))) {
+        rc = REB_ENOMEM;
+        goto done;
+    }
     for (size_t k = 0; k < cnt;) {
         size_t want = cnt - k < chunk ? cnt - k : chunk;
-        sf_count_t got = sf_readf_double(sf, in_place ? y + k : buf, (sf_count_t)want);
+        if (f32 && want > REB__F32_BLOCK) want = REB__F32_BLOCK;
+        sf_count_t got = f32 ? sf_readf_float(sf, fbuf, (sf_count_t)want)
+                             : sf_readf_double(sf, in_place ? y + k : buf, (sf_count_t)want);
+        for (sf_count_t j = 0; f32 && j < got; j++) y[k + (size_t)j] = (double)fbuf[j];
         if (got <= 0 && opt->length_s == 0 && k > 0 && (info.format & SF_FORMAT_TYPEMASK) == SF_FORMAT_MPEG) {
             /* MP3 may announce an estimated length: to the end means what is there */
             cnt = k;
@@ -355,6 +370,7 @@ int reb__read_sndfile(const char *path, const reb_read_options *opt, double **x,
 done:
     free(y);
     free(buf);
+    free(fbuf);
     sf_close(sf);
     return rc;
 }
