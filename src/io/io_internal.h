@@ -72,7 +72,7 @@ void reb__writeback_path(const char *path);
  * REB__DIRECT_SLOTS x REB__DIRECT_CHUNK bytes (2 x 8 MiB, huge pages, faulted in by the writer
  * thread when it starts: at reb__direct_prepare, else at the first direct write), and the caller
  * waits only when the ring is full; an idle writer fdatasyncs what it wrote
- * (16 MiB or more), so that the commit's fsync is short. Functions returning int give 0 or an
+ * (4 MiB or more), so that the commit's fsync is short. Functions returning int give 0 or an
  * errno (no message set: the caller names the file). */
 #define REB__DIRECT_ALIGN ((size_t)4096)
 #define REB__DIRECT_CHUNK ((size_t)8 << 20)

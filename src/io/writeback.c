@@ -60,7 +60,7 @@ static int reb__pwrite_all(int fd, const unsigned char *p, size_t n, off_t off)
  * the drain or the close. */
 #define REB__DIRECT_SLOTS 2
 /* Bytes written after which an idle writer thread makes them durable (fdatasync). */
-#define REB__DIRECT_FLUSH ((size_t)16 << 20)
+#define REB__DIRECT_FLUSH ((size_t)4 << 20)
 
 struct reb__direct {
     int dfd, fd;
