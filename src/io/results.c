@@ -51,6 +51,8 @@ struct reb_results {
     /* H5 */
     hid_t h5;
     reb__direct *dio; /* large datasets' bytes written directly (NULL: all through HDF5) */
+    hid_t attr_g;     /* the group of the last attribute, kept open for the next (or H5I_INVALID_HID) */
+    char attr_path[REB__PATH_MAX + 1];
     /* MAT */
     mat_t *mat;
     const char *mat_tmp; /* the set's temporary of <stem>.mat */
@@ -681,6 +683,7 @@ int reb_results_create(reb_results **out, reb_outset *set, reb_results_format f,
     r->fmt = f;
     r->set = set;
     r->h5 = H5I_INVALID_HID;
+    r->attr_g = H5I_INVALID_HID;
     r->mat_limit = REB__MAT5_LIMIT;
     memcpy(r->stem, stem, len + 1);
     snprintf(r->main_file, sizeof r->main_file, "%s%s", stem,
@@ -882,6 +885,15 @@ static json_t *reb__attr_node(reb_results *r, const char *path, int *rc)
 }
 
 /* Set key of path to the number *num or the string str (exactly one given). */
+/* Closes the kept attribute group; -1 when HDF5 failed to. */
+static int reb__attr_group_close(reb_results *r)
+{
+    if (r->attr_g < 0) return 0;
+    const int bad = reb__h5_bad(H5Gclose(r->attr_g) < 0);
+    r->attr_g = H5I_INVALID_HID;
+    return bad ? -1 : 0;
+}
+
 static int reb__attr(reb_results *r, const char *path, const char *key, const double *num, const char *str)
 {
     assert(r);
@@ -908,9 +920,13 @@ static int reb__attr(reb_results *r, const char *path, const char *key, const do
     char msg[400];
     reb__h5_quiet q;
     reb__h5_quiet_begin(&q);
-    hid_t g = reb__h5_group(r->h5, path);
+    /* a summary sets many attributes of one group in a row: its group stays open between them
+     * (opening "marker_sets/shaft/fault_orders/h1" is a lookup per component) */
+    if (r->attr_g >= 0 && strcmp(r->attr_path, path) != 0) reb__attr_group_close(r);
+    if (r->attr_g < 0 && (r->attr_g = reb__h5_group(r->h5, path)) >= 0) snprintf(r->attr_path, sizeof r->attr_path, "%s", path);
+    const hid_t g = r->attr_g;
     int bad = g < 0 || (str ? reb__h5_attr_string(g, key, str) : reb__h5_attr_double(g, key, *num)) < 0;
-    if (g >= 0 && reb__h5_bad(H5Gclose(g) < 0)) bad = 1;
+    if (bad && reb__attr_group_close(r) < 0) bad = 1;
     /* not a failure of the object: the file stays consistent (a full disk shows at close) */
     if (bad)
         rc = reb__error(REB_EINTERNAL, "cannot write attribute '%s' of '/%s' to '%s'%s", key, path, r->main_file,
@@ -943,13 +959,14 @@ int reb_results_close(reb_results *r)
         reb__h5_quiet_begin(&q);
         /* the direct writes finished before HDF5 closes (and sets the file's size) */
         int de = reb__direct_drain(r->dio);
+        int ge = reb__attr_group_close(r);
         herr_t e = H5Fclose(r->h5);
         reb__h5_bad(e < 0);
         r->h5 = H5I_INVALID_HID;
         int dc = reb__direct_destroy(r->dio);
         r->dio = NULL;
         if (!de) de = dc;
-        if (e < 0) {
+        if (e < 0 || ge < 0) {
             rc = reb__error(REB_EIO, "cannot finish '%s'%s", r->main_file, reb__h5_message(msg, sizeof msg));
         } else if (de != 0) {
             char eb[128];
@@ -1027,6 +1044,7 @@ void reb_results_destroy(reb_results *r)
     if (r->h5 >= 0) {
         reb__h5_quiet q;
         reb__h5_quiet_begin(&q);
+        (void)reb__attr_group_close(r);
         H5Fclose(r->h5);
         H5Eclear2(H5E_DEFAULT);
         reb__h5_quiet_end(&q);
