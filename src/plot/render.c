@@ -6,6 +6,7 @@
  * process never ends inside PLplot. plsError() makes plabort() store its text instead of printing.
  * SPDX-License-Identifier: GPL-3.0-or-later */
 #include <assert.h>
+#include <dlfcn.h>
 #include <math.h>
 #include <pthread.h>
 #include <setjmp.h>
@@ -17,6 +18,109 @@
 
 #include "core/error_internal.h"
 #include "plot/plot_internal.h"
+
+/* PLplot is loaded at the first figure (dlopen of its soname, found at build time), not when a
+ * program starts: its library and the ten it needs (freetype, qhull, shapelib, ...) were loaded and
+ * relocated by every run of every command, figures or not (rebsim --version 17.8 -> 14.5 ms). The
+ * calls below go through this table of PLplot's own functions (their prototypes from plplot.h),
+ * filled under the render lock; a PLplot that cannot be loaded is REB_EUNSUPPORTED for the figure. */
+#define REB__PL_FUNCS(X) X(c_pladv) X(c_plbox) X(c_plcol0) X(c_plcolorbar) X(c_plend1) X(c_plerry) \
+    X(c_plgspa) X(c_plimagefr) X(c_plinit) X(c_pljoin) X(c_pllegend) X(c_plline) X(c_pllsty) X(c_plmkstrm) \
+    X(c_plmtex) X(c_plptex) X(c_plschr) X(c_plscmap0) X(c_plscmap1l) X(c_plscmap1n) X(c_plscolbg) \
+    X(c_plsdev) X(c_plsfnam) X(c_plsmema) X(c_plspage) X(c_plstring) X(c_plsxax) X(c_plsyax) X(c_plvpor) \
+    X(c_plwidth) X(c_plwind) X(plgDevs) X(plsError) X(plsexit) X(plsabort) X(pltr2)
+static struct {
+#define REB__PL_MEMBER(f) __typeof__(&f) f;
+    REB__PL_FUNCS(REB__PL_MEMBER)
+#undef REB__PL_MEMBER
+} reb__pl;
+static int g_pl_loaded;
+
+/* Fill reb__pl (under g_lock): REB_OK, or REB_EUNSUPPORTED with the loader's message. */
+static int pl_load(void)
+{
+    if (g_pl_loaded) return REB_OK;
+    void *h = dlopen(REB_PLPLOT_SONAME, RTLD_NOW | RTLD_LOCAL);
+    if (!h) return reb__error(REB_EUNSUPPORTED, "cannot load PLplot (%s): %s", REB_PLPLOT_SONAME, dlerror());
+    /* never closed: PLplot keeps process-wide state, and its drivers stay loaded */
+#define REB__PL_SYM(f)                                                                                     \
+    if (!(*(void **)&reb__pl.f = dlsym(h, #f)))                                                            \
+        return reb__error(REB_EUNSUPPORTED, "PLplot (%s) has no function %s", REB_PLPLOT_SONAME, #f);
+    REB__PL_FUNCS(REB__PL_SYM)
+#undef REB__PL_SYM
+    g_pl_loaded = 1;
+    return REB_OK;
+}
+
+/* The calls below are PLplot's through the table. */
+#undef pladv
+#define pladv reb__pl.c_pladv
+#undef plbox
+#define plbox reb__pl.c_plbox
+#undef plcol0
+#define plcol0 reb__pl.c_plcol0
+#undef plcolorbar
+#define plcolorbar reb__pl.c_plcolorbar
+#undef plend1
+#define plend1 reb__pl.c_plend1
+#undef plerry
+#define plerry reb__pl.c_plerry
+#undef plgspa
+#define plgspa reb__pl.c_plgspa
+#undef plimagefr
+#define plimagefr reb__pl.c_plimagefr
+#undef plinit
+#define plinit reb__pl.c_plinit
+#undef pljoin
+#define pljoin reb__pl.c_pljoin
+#undef pllegend
+#define pllegend reb__pl.c_pllegend
+#undef plline
+#define plline reb__pl.c_plline
+#undef pllsty
+#define pllsty reb__pl.c_pllsty
+#undef plmkstrm
+#define plmkstrm reb__pl.c_plmkstrm
+#undef plmtex
+#define plmtex reb__pl.c_plmtex
+#undef plptex
+#define plptex reb__pl.c_plptex
+#undef plschr
+#define plschr reb__pl.c_plschr
+#undef plscmap0
+#define plscmap0 reb__pl.c_plscmap0
+#undef plscmap1l
+#define plscmap1l reb__pl.c_plscmap1l
+#undef plscmap1n
+#define plscmap1n reb__pl.c_plscmap1n
+#undef plscolbg
+#define plscolbg reb__pl.c_plscolbg
+#undef plsdev
+#define plsdev reb__pl.c_plsdev
+#undef plsfnam
+#define plsfnam reb__pl.c_plsfnam
+#undef plsmema
+#define plsmema reb__pl.c_plsmema
+#undef plspage
+#define plspage reb__pl.c_plspage
+#undef plstring
+#define plstring reb__pl.c_plstring
+#undef plsxax
+#define plsxax reb__pl.c_plsxax
+#undef plsyax
+#define plsyax reb__pl.c_plsyax
+#undef plvpor
+#define plvpor reb__pl.c_plvpor
+#undef plwidth
+#define plwidth reb__pl.c_plwidth
+#undef plwind
+#define plwind reb__pl.c_plwind
+#define plgDevs reb__pl.plgDevs
+#define plsError reb__pl.plsError
+#define plsexit reb__pl.plsexit
+#define plsabort reb__pl.plsabort
+#define pltr2 reb__pl.pltr2
+
 
 static pthread_mutex_t g_lock = PTHREAD_MUTEX_INITIALIZER;
 static jmp_buf g_jmp;
@@ -764,8 +868,9 @@ static int render(const reb_figure *f, const char *dev, const char *path, unsign
         return reb__error(REB_ENOMEM, "out of memory rendering a figure");
     }
 
-    int rc = REB_OK;
     pthread_mutex_lock(&g_lock);
+    int rc = pl_load();
+    if (rc != REB_OK) goto out;
     if (!have_device(dev)) {
         rc = reb__error(REB_EUNSUPPORTED, "PLplot has no '%s' device (install its cairo driver)", dev);
         goto out;
