@@ -18,7 +18,65 @@
 #include "rebsim/error.h"
 #include "rebsim/io.h"
 
+
 #define CMD "dataset"
+
+#if defined(REB_HAVE_MPI) && defined(REB_MPI_SONAME) && defined(OMPI_MAJOR_VERSION)
+#include <dlfcn.h>
+/* Open MPI is loaded only when a launcher started the program (dlopen of its soname, found at
+ * build time; RTLD_GLOBAL, as Open MPI's own plugins need its symbols): linked, its library and six
+ * more (open-rte, open-pal, hwloc, libevent, udev) were loaded at every start of every command.
+ * The few calls and constants used here go through this table. */
+static struct {
+    __typeof__(&MPI_Init) init;
+    __typeof__(&MPI_Comm_rank) comm_rank;
+    __typeof__(&MPI_Comm_size) comm_size;
+    __typeof__(&MPI_Allreduce) allreduce;
+    __typeof__(&MPI_Finalize) finalize;
+    MPI_Comm world;
+    MPI_Datatype int_type;
+    MPI_Op op_min;
+} mpi_api;
+
+/* 0, or -1 with the error printed. */
+static int mpi_load(void)
+{
+    void *h = dlopen(REB_MPI_SONAME, RTLD_NOW | RTLD_GLOBAL);
+    if (!h) {
+        cli_error(CMD, "cannot load MPI (%s): %s", REB_MPI_SONAME, dlerror());
+        return -1;
+    }
+    const char *missing = NULL;
+#define MPI_SYM(field, name) if (!missing && !(*(void **)&mpi_api.field = dlsym(h, name))) missing = name;
+    MPI_SYM(init, "MPI_Init")
+    MPI_SYM(comm_rank, "MPI_Comm_rank")
+    MPI_SYM(comm_size, "MPI_Comm_size")
+    MPI_SYM(allreduce, "MPI_Allreduce")
+    MPI_SYM(finalize, "MPI_Finalize")
+    MPI_SYM(world, "ompi_mpi_comm_world")
+    MPI_SYM(int_type, "ompi_mpi_int")
+    MPI_SYM(op_min, "ompi_mpi_op_min")
+#undef MPI_SYM
+    if (missing) {
+        cli_error(CMD, "MPI (%s) has no %s", REB_MPI_SONAME, missing);
+        return -1;
+    }
+    return 0;
+}
+#define MPI_Init mpi_api.init
+#define MPI_Comm_rank mpi_api.comm_rank
+#define MPI_Comm_size mpi_api.comm_size
+#define MPI_Allreduce mpi_api.allreduce
+#define MPI_Finalize mpi_api.finalize
+#undef MPI_COMM_WORLD
+#define MPI_COMM_WORLD mpi_api.world
+#undef MPI_INT
+#define MPI_INT mpi_api.int_type
+#undef MPI_MIN
+#define MPI_MIN mpi_api.op_min
+#elif defined(REB_HAVE_MPI)
+static int mpi_load(void) { return 0; }
+#endif
 
 enum { O_HELP = 1, O_OUTPUT, O_THREADS, O_SHARD, O_RESUME, O_QUIET, O_ONLY, O_VERIFY, O_CHECK, O_WAV };
 
@@ -323,6 +381,10 @@ int cmd_dataset(int argc, char **argv)
 #ifdef REB_HAVE_MPI
     /* Only under a launcher: a plain run never starts MPI (singleton init is slow and chatty). */
     if (getenv("OMPI_COMM_WORLD_SIZE") || getenv("PMIX_RANK") || getenv("PMI_RANK")) {
+        if (mpi_load() != 0) {
+            exit_code = REB_EXIT_FAIL;
+            goto done;
+        }
         if (MPI_Init(NULL, NULL) != MPI_SUCCESS) {
             cli_error(CMD, "MPI_Init failed");
             exit_code = REB_EXIT_FAIL;
