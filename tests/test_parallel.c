@@ -1,7 +1,8 @@
 /* The parallel loops (src/core/parallel.c): every item runs exactly once at any thread count, with
  * threads started per call and on a bound worker pool (also one with fewer workers than asked, and
  * a loop inside an item, which starts its own threads); a failure is the lowest failing item's,
- * with its message, and every item below it has run; the binding is restored.
+ * with its message, and every item below it has run; the binding is restored; a pool copied into a
+ * forked child (which has none of its threads) neither hangs a loop nor its destruction.
  * SPDX-License-Identifier: GPL-3.0-or-later */
 #include <setjmp.h>
 #include <stdarg.h>
@@ -9,9 +10,12 @@
 #include <stdint.h>
 #include <cmocka.h>
 
+#include <signal.h>
 #include <stdatomic.h>
 #include <stdio.h>
 #include <string.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
 #include "core/error_internal.h"
 #include "core/parallel.h"
@@ -146,12 +150,45 @@ static void test_bind_restores(void **state)
     reb__pool_destroy(a);
 }
 
+/* The child runs loops on the bound copy and destroys it under a 20 s alarm: a hang would end it
+ * with SIGALRM, which the parent sees. */
+static void test_pool_after_fork(void **state)
+{
+    (void)state;
+    reb__pool *P = NULL;
+    assert_int_equal(reb__pool_create(&P, 1), REB_OK);
+    assert_null(reb__pool_bind(P));
+    run_all(2, 1000, 0); /* the parent's threads are running */
+    fflush(NULL);
+    pid_t c = fork();
+    assert_true(c >= 0);
+    if (c == 0) {
+        alarm(20);
+        static job J;
+        memset(&J, 0, sizeof J);
+        J.fail_a = J.fail_b = SIZE_MAX;
+        int ok = reb__par_for(2, 1000, item, &J) == REB_OK;
+        for (size_t i = 0; i < 1000 && ok; i++) ok = atomic_load(&J.runs[i]) == 1;
+        reb__pool_bind(NULL);
+        reb__pool_destroy(P);
+        _exit(ok ? 0 : 1);
+    }
+    int st = 0;
+    assert_int_equal(waitpid(c, &st, 0), c);
+    assert_true(WIFEXITED(st));
+    assert_int_equal(WEXITSTATUS(st), 0);
+    run_all(2, 1000, 0); /* the parent's pool still works */
+    assert_ptr_equal(reb__pool_bind(NULL), P);
+    reb__pool_destroy(P);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_threads_per_call),
         cmocka_unit_test(test_pool),
         cmocka_unit_test(test_bind_restores),
+        cmocka_unit_test(test_pool_after_fork),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -118,6 +118,7 @@ struct reb__pool {
     atomic_ulong posted; /* loops posted (changed under mu; read without it by spinning workers) */
     atomic_int stop;     /* quit, readable without mu */
     unsigned workers;    /* threads started */
+    pid_t owner;         /* the process that started them: a forked child has none of them */
     pthread_t th[REB__MAX_THREADS];
 };
 
@@ -169,6 +170,10 @@ static void *reb__pool_main(void *arg)
 void reb__pool_destroy(reb__pool *P)
 {
     if (!P) return;
+    if (P->owner != getpid()) { /* a copy in a forked child: no thread to stop or join */
+        free(P);
+        return;
+    }
     pthread_mutex_lock(&P->mu);
     P->quit = 1;
     atomic_store(&P->stop, 1);
@@ -189,6 +194,7 @@ int reb__pool_create(reb__pool **out, unsigned workers)
     if (!P) return reb__error(REB_ENOMEM, "out of memory (worker pool)");
     atomic_init(&P->posted, 0);
     atomic_init(&P->stop, 0);
+    P->owner = getpid();
     atomic_init(&P->loop.inflight, 0);
     if (pthread_mutex_init(&P->mu, NULL) != 0) {
         free(P);
@@ -282,7 +288,8 @@ int reb__par_for(unsigned threads, size_t n_items, int (*fn)(void *ctx, size_t i
     }
     if (threads > REB__MAX_THREADS) threads = REB__MAX_THREADS;
     reb__pool *P = reb__bound;
-    if (P && !P->running) return reb__pool_run(P, threads, n_items, fn, ctx);
+    /* a pool copied into a forked child has no workers there: threads of its own, as without one */
+    if (P && !P->running && P->owner == getpid()) return reb__pool_run(P, threads, n_items, fn, ctx);
     reb__loop L;
     pthread_mutex_t mu;
     if (pthread_mutex_init(&mu, NULL) != 0) return reb__error(REB_EINTERNAL, "cannot create a mutex");

@@ -34,7 +34,9 @@ int reb__par_for(unsigned threads, size_t n_items, int (*fn)(void *ctx, size_t i
  * reb__par_for calls on the calling thread use it (workers 1 .. `workers` are its threads); a loop
  * started while the pool runs another one (a loop inside an item) starts its own threads as
  * without a pool. The binding is thread-local: bind for the duration of a run, then restore the
- * previous binding that reb__pool_bind returned. */
+ * previous binding that reb__pool_bind returned. In a child forked after the pool was made (the
+ * pipeline object copied, e.g. by Python's multiprocessing), the pool has no threads: loops start
+ * their own there, and destroying it only frees it. */
 typedef struct reb__pool reb__pool;
 /* REB_OK, REB_ENOMEM or REB_EINTERNAL (no thread could be started). workers >= 1. */
 int reb__pool_create(reb__pool **out, unsigned workers);
