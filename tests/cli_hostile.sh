@@ -83,7 +83,7 @@ done
 # signal between its stages, maps, figures and files (the analysis pipeline through its cancel
 # callback), so it ends by the signal within a few seconds, says so in one line, and leaves its
 # folder as it found it: no temporary, no figure scratch file, no output file
-"$REB" generate --duration 120 -o "$tmp/long" --quiet || bad "signals: generating the 120 s record failed"
+"$REB" generate --duration 300 -o "$tmp/long" --quiet || bad "signals: generating the 300 s record failed"
 "$REB" generate --speed ramp --start-rpm 600 --end-rpm 3000 --duration 60 -o "$tmp/runup" --quiet \
   || bad "signals: generating the run-up failed"
 ms() { echo $(($(date +%s%N) / 1000000)); }
@@ -95,7 +95,9 @@ interrupted() { # NAME -- rebsim arguments (the output folder is added)
     mkdir -p "$d"
     env --default-signal=INT,TERM "$REB" "$@" -o "$d" > "$tmp/int.out" 2> "$tmp/int.err" &
     pid=$!
-    sleep 1 # well inside the run: each takes 2 s or more
+    # well inside the run: paper, speed and map take 2 s or more, so 1 s; analyze (1-2 s for the
+    # 300 s record since the worker pool) is signalled 0.2 s after its first temporary appears
+    if [ -n "${IWAIT:-}" ]; then wait_tmp "$d" || bad "$iname SIG$sig: no temporary appeared"; sleep 0.2; else sleep 1; fi
     t0=$(ms)
     kill -$sig $pid
     wait $pid
@@ -110,8 +112,10 @@ interrupted() { # NAME -- rebsim arguments (the output folder is added)
       && ok || bad "$iname SIG$sig: message: $(cat "$tmp/int.err")"
   done
 }
+IWAIT=tmp
 interrupted analyze analyze "$tmp/long"
 interrupted analyze_plot analyze "$tmp/long" --plot
+IWAIT=
 interrupted paper paper
 interrupted speed speed "$tmp/runup" --rpm-range 300,3600 --plot
 interrupted map map "$tmp/runup" --plot
