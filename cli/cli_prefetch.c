@@ -61,22 +61,9 @@ void cli_prefetch_times(cli_prefetch *p, const char *path, int signal_too)
 /* cli_read_times without the message: 1 (no t_s table), 0, -1 (out of memory). */
 static int times_load(const char *path, double **t, size_t *m)
 {
-    reb_table tb;
-    if (reb_table_read(&tb, path) != REB_OK) return 1;
-    int c = reb_table_column(&tb, "t_s");
-    if (c < 0) {
-        reb_table_free(&tb);
-        return 1;
-    }
-    *t = malloc((tb.n_rows ? tb.n_rows : 1) * sizeof **t);
-    if (!*t) {
-        reb_table_free(&tb);
-        return -1;
-    }
-    for (size_t r = 0; r < tb.n_rows; r++) (*t)[r] = tb.data[r * tb.n_cols + (size_t)c];
-    *m = tb.n_rows;
-    reb_table_free(&tb);
-    return 0;
+    /* only the t_s column is read as numbers (the other columns of impacts.csv are not needed) */
+    int rc = reb_table_read_column(path, "t_s", t, m);
+    return rc == REB_OK ? 0 : rc == REB_ENOMEM ? -1 : 1;
 }
 
 static void item_read(cli_prefetch_item *it)

@@ -134,6 +134,42 @@ static void test_roundtrip_csv_exact(void **state)
     reb_table_free(&t);
 }
 
+/* One column by its header name: only its cells are numbers (text in the others is accepted), the
+ * values those of reb_table_read, and what it refuses: no such column, no header, a bad cell of the
+ * column itself (line and column named), a row with the wrong number of cells. */
+static void test_table_read_column(void **state)
+{
+    fixture *f = *state;
+    put_text(at(f, "imp.csv"), "# impacts\nindex,T_s,label\n0,0.5,first\n\n1,1.25e0,second # note\n2,2.0000000000000004,x\n");
+    double *x = NULL;
+    size_t n = 0;
+    assert_int_equal(reb_table_read_column(f->path, "t_s", &x, &n), REB_OK);
+    assert_int_equal(n, 3);
+    assert_true(x[0] == 0.5 && x[1] == 1.25 && x[2] == 2.0000000000000004);
+    free(x);
+    reb_table t; /* the whole table is refused: a text column */
+    assert_int_equal(reb_table_read(&t, f->path), REB_EFORMAT);
+    assert_int_equal(reb_table_read_column(f->path, "index", &x, &n), REB_OK);
+    assert_true(n == 3 && x[2] == 2.0);
+    free(x);
+    expect_error(reb_table_read_column(f->path, "time", &x, &n), REB_ENODATA, "no column 'time'");
+    assert_null(x);
+    put_text(at(f, "bad.csv"), "t_s,v\n0.1,1\nzero,2\n");
+    expect_error(reb_table_read_column(f->path, "t_s", &x, &n), REB_EFORMAT, "line 3, column 1: 'zero' is not a number");
+    put_text(at(f, "short.csv"), "a,t_s\n1,2\n3\n");
+    expect_error(reb_table_read_column(f->path, "t_s", &x, &n), REB_EFORMAT, "line 3: 1 column, expected 2");
+    put_text(at(f, "nohead.csv"), "1,2\n3,4\n");
+    expect_error(reb_table_read_column(f->path, "t_s", &x, &n), REB_ENODATA, "no header line");
+    /* the same values as the whole table's column */
+    put_text(at(f, "num.csv"), "t_s,a\n0.1,7\n0.30000000000000004,8\n1e-300,9\n");
+    assert_int_equal(reb_table_read(&t, f->path), REB_OK);
+    assert_int_equal(reb_table_read_column(f->path, "T_S", &x, &n), REB_OK);
+    assert_int_equal(n, t.n_rows);
+    for (size_t i = 0; i < n; i++) assert_true(x[i] == t.data[i * t.n_cols]);
+    free(x);
+    reb_table_free(&t);
+}
+
 static void test_roundtrip_csv_channels(void **state)
 {
     fixture *f = *state;
@@ -1861,6 +1897,7 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test_setup_teardown(test_roundtrip_csv_exact, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_table_read_column, setup, teardown),
         cmocka_unit_test_setup_teardown(test_roundtrip_csv_channels, setup, teardown),
         cmocka_unit_test_setup_teardown(test_roundtrip_mat_exact, setup, teardown),
         cmocka_unit_test_setup_teardown(test_roundtrip_mat_channels, setup, teardown),

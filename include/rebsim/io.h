@@ -189,6 +189,15 @@ void reb_table_free(reb_table *t);
  * header). */
 int reb_table_column(const reb_table *t, const char *name);
 
+/* One column of a text table, by its header name (case-insensitive): as reb_table_read, but only
+ * that column's cells are read as numbers (the others need not be numbers; every line must still
+ * have the header's number of cells). A 4880-row impacts.csv of rebsim generate (6 columns of
+ * 17-digit numbers): 1.9-2.3 ms instead of 4.3-7.0 ms for the whole table. *x (malloc'd, free())
+ * gets the *n values.
+ * Returns REB_OK, REB_ENODATA (no such column, no header line, or no data rows), and the other
+ * codes of reb_table_read. */
+int reb_table_read_column(const char *path, const char *name, double **x, size_t *n);
+
 /* Read a shaft-speed file: a text table (as reb_table_read) of rows (time in s, speed). Time is
  * the first column; the speed is the first later column whose header names rpm or Hz (any case;
  * "rev/min", "rev/s" too), else the second column. unit "rpm" or "hz" (case-insensitive) says the

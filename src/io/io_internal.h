@@ -157,8 +157,10 @@ int reb__uniform_time(const double *t, size_t n, size_t stride, size_t *bad, dou
 void reb__cut_apply(double **x, size_t *n, size_t i0, size_t count);
 
 /* reb_table_read, also returning the 1-based file line of every data row (*line_of_row, n_rows
- * entries, caller frees; may be NULL to skip). */
-int reb__table_read_lines(reb_table *out, const char *path, size_t **line_of_row);
+ * entries, caller frees; may be NULL to skip). want (NULL = every column): only the column of
+ * that header name (case-insensitive) is parsed and returned (n_cols 1, its name); REB_ENODATA
+ * when the table has no such column or no header. */
+int reb__table_read_lines(reb_table *out, const char *path, size_t **line_of_row, const char *want);
 
 /* Write the n_rows x n_cols column-major double matrix `name` and the scalar fs_hz to a MAT v5 file
  * at path (overwritten). */

@@ -4,6 +4,7 @@
 #include <errno.h>
 #include <float.h>
 #include <math.h>
+#include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -107,7 +108,7 @@ static int reb__first_line_binary(FILE *f)
     return nul && (!nl || nul < nl);
 }
 
-int reb__table_read_lines(reb_table *out, const char *path, size_t **line_of_row)
+int reb__table_read_lines(reb_table *out, const char *path, size_t **line_of_row, const char *want)
 {
     char eb[128];
     assert(out && path);
@@ -127,6 +128,7 @@ int reb__table_read_lines(reb_table *out, const char *path, size_t **line_of_row
     double *data = NULL;
     int have_first = 0, rc = REB_OK;
     char delim = 0;
+    size_t want_col = SIZE_MAX; /* want's column: only its cells are parsed as numbers */
     ssize_t len;
     errno = 0;
     while ((len = getline(&line, &line_cap, f)) >= 0) {
@@ -168,6 +170,12 @@ int reb__table_read_lines(reb_table *out, const char *path, size_t **line_of_row
                         rc = REB_ENOMEM;
                         goto done;
                     }
+                for (size_t c = 0; want && c < n_cols && want_col == SIZE_MAX; c++)
+                    if (reb__strcasecmp(names[c], want) == 0) want_col = c;
+                if (want && want_col == SIZE_MAX) {
+                    rc = reb__error(REB_ENODATA, "%s: no column '%s'", path, want);
+                    goto done;
+                }
                 continue;
             }
         }
@@ -176,9 +184,14 @@ int reb__table_read_lines(reb_table *out, const char *path, size_t **line_of_row
                             n_cells == 1 ? "" : "s", n_cols);
             goto done;
         }
+        if (want && want_col == SIZE_MAX) { /* a first line of numbers: no header, no names */
+            rc = reb__error(REB_ENODATA, "%s: no column '%s' (the table has no header line)", path, want);
+            goto done;
+        }
+        const size_t kept = want ? 1 : n_cols, c0 = want ? want_col : 0;
         if (n_rows == row_cap) {
             size_t nc = row_cap ? 2 * row_cap : 1024;
-            double *d = reb__realloc_array(data, nc, n_cols * sizeof *d);
+            double *d = reb__realloc_array(data, nc, kept * sizeof *d);
             size_t *l = reb__realloc_array(lines, nc, sizeof *l);
             if (d) data = d;
             if (l) lines = l;
@@ -188,8 +201,8 @@ int reb__table_read_lines(reb_table *out, const char *path, size_t **line_of_row
             }
             row_cap = nc;
         }
-        for (size_t c = 0; c < n_cols; c++)
-            if (!reb__parse_number(cells[c], delim, &data[n_rows * n_cols + c])) {
+        for (size_t c = c0; c < c0 + kept; c++)
+            if (!reb__parse_number(cells[c], delim, &data[n_rows * kept + (c - c0)])) {
                 rc = reb__error(REB_EFORMAT, "%s line %zu, column %zu: '%.40s' is not a number", path,
                                 line_no, c + 1, cells[c]);
                 goto done;
@@ -204,6 +217,13 @@ int reb__table_read_lines(reb_table *out, const char *path, size_t **line_of_row
         rc =
             reb__error(REB_ENODATA, "%s: no data rows%s", path, names ? " (only a header)" : " (empty file)");
         goto done;
+    }
+    if (want) { /* the one column, under its own name */
+        char *keep = names[want_col];
+        names[want_col] = names[0];
+        names[0] = keep;
+        for (size_t c = 1; c < n_cols; c++) free(names[c]);
+        n_cols = 1;
     }
     out->n_rows = n_rows;
     out->n_cols = n_cols;
@@ -232,9 +252,24 @@ done:
 int reb_table_read(reb_table *out, const char *path)
 {
     size_t *lines = NULL;
-    int rc = reb__table_read_lines(out, path, &lines);
+    int rc = reb__table_read_lines(out, path, &lines, NULL);
     if (rc == REB_OK) out->line = lines;
     return rc;
+}
+
+int reb_table_read_column(const char *path, const char *name, double **x, size_t *n)
+{
+    assert(path && name && x && n);
+    *x = NULL;
+    *n = 0;
+    reb_table t;
+    int rc = reb__table_read_lines(&t, path, NULL, name);
+    if (rc) return rc;
+    *x = t.data;
+    *n = t.n_rows;
+    t.data = NULL;
+    reb_table_free(&t);
+    return REB_OK;
 }
 
 void reb_table_free(reb_table *t)
@@ -328,7 +363,7 @@ int reb__read_text(const char *path, const reb_read_options *opt, double **x, si
     reb_table t;
     size_t *lines;
     double *y = NULL;
-    int rc = reb__table_read_lines(&t, path, &lines);
+    int rc = reb__table_read_lines(&t, path, &lines, NULL);
     if (rc) return rc;
     const size_t nr = t.n_rows, nc = t.n_cols;
     /* Without a header, two or more columns mean time in the first; with a header its name says. */
