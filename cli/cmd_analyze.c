@@ -799,7 +799,7 @@ int analyze_run(args *a)
         cli_lib_error(CMD, "result file", rc);
         goto done;
     }
-    (void)reb_results_expect(res, n * sizeof(double)); /* the record's arrays: the spectrum has n / 2 + 1 rows */
+    (void)reb_results_expect(res, n * sizeof(double)); /* the envelope's n rows (angle records: more) */
     static const char *const brief_skip[] = {"envelope", "order_signal", NULL};
     cli_results cr = {res, a->brief ? brief_skip : NULL};
     c->emit = cli_results_emit;

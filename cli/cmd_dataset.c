@@ -10,6 +10,7 @@
 #include <unistd.h>
 
 #ifdef REB_HAVE_MPI
+#include <dlfcn.h>
 #include <mpi.h>
 #endif
 
@@ -22,7 +23,6 @@
 #define CMD "dataset"
 
 #if defined(REB_HAVE_MPI) && defined(REB_MPI_SONAME) && defined(OMPI_MAJOR_VERSION)
-#include <dlfcn.h>
 /* Open MPI is loaded only when a launcher started the program (dlopen of its soname, found at
  * build time; RTLD_GLOBAL, as Open MPI's own plugins need its symbols): linked, its library and six
  * more (open-rte, open-pal, hwloc, libevent, udev) were loaded at every start of every command.

@@ -133,9 +133,7 @@ static _Thread_local reb__pool *reb__bound;
  * condition variable. A run's loops come in quick succession (some 90 in a 60 s analysis, with
  * short serial steps between them): a parked thread costs a futex wake-up and, on a VM, the
  * idle virtual CPU's wake-up at every loop. About 0.1 ms (iterations of a pause). */
-#ifndef REB__POOL_SPIN
 #define REB__POOL_SPIN 4000
-#endif
 
 static inline void reb__cpu_relax(void)
 {

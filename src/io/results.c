@@ -926,7 +926,7 @@ static int reb__attr(reb_results *r, const char *path, const char *key, const do
     if (r->attr_g < 0 && (r->attr_g = reb__h5_group(r->h5, path)) >= 0) snprintf(r->attr_path, sizeof r->attr_path, "%s", path);
     const hid_t g = r->attr_g;
     int bad = g < 0 || (str ? reb__h5_attr_string(g, key, str) : reb__h5_attr_double(g, key, *num)) < 0;
-    if (bad && reb__attr_group_close(r) < 0) bad = 1;
+    if (bad) (void)reb__attr_group_close(r); /* reopened by the next attribute */
     /* not a failure of the object: the file stays consistent (a full disk shows at close) */
     if (bad)
         rc = reb__error(REB_EINTERNAL, "cannot write attribute '%s' of '/%s' to '%s'%s", key, path, r->main_file,

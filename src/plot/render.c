@@ -1,9 +1,10 @@
 /* rebsim figure layer: drawing a figure with PLplot's cairo drivers (pngcairo, svgcairo, memcairo).
  *
  * PLplot is process-global and not thread-safe, and on fatal errors it prints and calls exit().
- * Hence the only mutable statics of the library live here, all under one mutex: the abort/exit
- * handlers record PLplot's message, and the exit handler longjmps back to the render call so the
- * process never ends inside PLplot. plsError() makes plabort() store its text instead of printing.
+ * Hence the only process-wide mutable statics of the library live here (the others are per
+ * thread: error messages, a pool binding, a cache), all under one mutex: the abort/exit handlers
+ * record PLplot's message, and the exit handler longjmps back to the render call so the process
+ * never ends inside PLplot. plsError() makes plabort() store its text instead of printing.
  * SPDX-License-Identifier: GPL-3.0-or-later */
 #include <assert.h>
 #include <dlfcn.h>
