@@ -471,14 +471,21 @@ static int reb__work(reb_pipeline *p, size_t L)
     p->buf_samples = 0;
     p->amp = NULL;
     p->keep = NULL;
-    if (!(p->buf = reb__rfft_buf_alloc(L))) return REB_ENOMEM;
-    if (!(p->amp = reb__big_alloc((L / 2 + 1) * sizeof *p->amp))) {
-        reb__rfft_buf_free(p->buf);
-        p->buf = NULL;
-        return REB_ENOMEM;
+    /* faulted in on the pool's threads (some 45 MB at 60 s: 1-4 ms per fresh MiB on this VM) */
+    void *buf = NULL, *amp = NULL, *keep = NULL;
+    reb__big_region r[3] = {{&buf, reb__rfft_buflen(L) * sizeof *p->buf}, {&amp, (L / 2 + 1) * sizeof *p->amp},
+                            {&keep, L * sizeof *p->keep}};
+    /* without the kept record (too long, or no memory for it) it is recomputed: the same results */
+    const int want_keep = L <= REB__KEEP_MAX_BYTES / sizeof *p->keep;
+    if (!want_keep || reb__big_alloc_all(r, 3, p->threads) != REB_OK) {
+        reb_clear_error();
+        if (reb__big_alloc_all(r, 2, p->threads) != REB_OK)
+            return reb__error(REB_ENOMEM, "out of memory (work buffers of %zu samples, %zu MB)", L,
+                              (r[0].bytes + r[1].bytes) >> 20);
     }
-    /* without it (too long, or no memory for it) the record is recomputed: the same results */
-    if (L <= REB__KEEP_MAX_BYTES / sizeof *p->keep && !(p->keep = reb__big_alloc(L * sizeof *p->keep))) reb_clear_error();
+    p->buf = buf;
+    p->amp = amp;
+    p->keep = keep;
     p->buf_samples = L;
     return REB_OK;
 }

@@ -18,6 +18,16 @@ void *reb__big_alloc(size_t bytes);
 /* Accepts NULL. */
 void reb__big_free(void *p);
 
+/* Several buffers of reb__big_alloc at once (*r[k].p of r[k].bytes > 0 each), populated on up to
+ * `threads` threads (reb__par_for, 2 MiB at a time: a bound pool's workers), so that faulting in
+ * the fresh memory is spread over the cores instead of one thread's serial part. REB_OK, or
+ * REB_ENOMEM with the message set and every *r[k].p NULL. */
+typedef struct {
+    void **p;
+    size_t bytes;
+} reb__big_region;
+int reb__big_alloc_all(const reb__big_region *r, size_t n, unsigned threads);
+
 /* n x size bytes from malloc (free with free(), so they can be handed to the caller as any array the
  * library returns), or NULL with the message set. A block of 4 MiB or more - a whole record read
  * from a file - is 2 MiB-aligned (posix_memalign), advised MADV_HUGEPAGE and populated at once,
