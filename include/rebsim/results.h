@@ -108,7 +108,7 @@ int reb_results_create(reb_results **out, reb_outset *set, reb_results_format f,
 
 /* Optional, before the tables: the caller expects columns of about column_bytes each (n x 8 for
  * n rows). H5: from 1 MiB on, the thread that writes large datasets starts now and makes its
- * 16 MiB buffer while the caller computes, instead of in the first large table's call (where
+ * 24 MiB buffer while the caller computes, instead of in the first large table's call (where
  * faulting in fresh memory costs the caller's thread: some 20-30 ms on the project's VM). Other
  * formats, and small columns, ignore it. Returns REB_OK, or the error of a failed or closed object. */
 int reb_results_expect(reb_results *r, size_t column_bytes);

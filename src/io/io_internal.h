@@ -69,7 +69,7 @@ void reb__writeback_path(const char *path);
  * project's VMs copying 1 GB into fresh page-cache pages costs the writing thread 1.5-2 s of CPU;
  * direct writes of the same bytes cost little CPU and about 0.7 s of the disk's time, which a
  * writer thread spends while the caller goes on: each array is copied into a ring of
- * REB__DIRECT_SLOTS x REB__DIRECT_CHUNK bytes (2 x 8 MiB, huge pages, faulted in by the writer
+ * REB__DIRECT_SLOTS x REB__DIRECT_CHUNK bytes (3 x 8 MiB, huge pages, faulted in by the writer
  * thread when it starts: at reb__direct_prepare, else at the first direct write), and the caller
  * waits only when the ring is full; an idle writer fdatasyncs what it wrote
  * (4 MiB or more), so that the commit's fsync is short. Functions returning int give 0 or an

@@ -58,7 +58,7 @@ static int reb__pwrite_all(int fd, const unsigned char *p, size_t n, off_t off)
  * so an array of up to the ring's size is handed over at memcpy speed while the disk works on it
  * during the computation that follows. The first failure is kept and reported by the next write,
  * the drain or the close. */
-#define REB__DIRECT_SLOTS 2
+#define REB__DIRECT_SLOTS 3
 /* Bytes written after which an idle writer thread makes them durable (fdatasync). */
 #define REB__DIRECT_FLUSH ((size_t)4 << 20)
 
