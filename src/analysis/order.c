@@ -10,7 +10,7 @@
 
 #include <gsl/gsl_integration.h>
 #include <gsl/gsl_sf_gamma.h>
-#include <gsl/gsl_sort_double.h>
+#include <gsl/gsl_statistics_double.h>
 
 #include "analysis/analysis_internal.h"
 #include "analysis/rfft_internal.h"
@@ -605,8 +605,9 @@ int reb_sharpness_measure(const double *amp, size_t n_bins, double df, double ce
         memcpy(fl, amp + (size_t)klo, cnt * sizeof *fl);
         m = cnt;
     }
-    gsl_sort(fl, 1, m);
-    out->floor = fl[(m + 1) / 2 - 1]; /* the lower median: an order statistic (threshold above) */
+    /* the lower median, an order statistic (threshold above): GSL's quickselect, the value a full
+     * sort puts there in O(m) */
+    out->floor = gsl_stats_select(fl, 1, m, (m + 1) / 2 - 1);
     out->floor_bins = m;
     free(fl);
     out->band_bins = cnt;
