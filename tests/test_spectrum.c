@@ -325,6 +325,44 @@ static void test_mask_periodic(void **state)
     free(binned);
 }
 
+/* The binning of reb_mask_compare (runs of fine bins per mask bin) against the definition: fine
+ * bin k adds amp[k]^2 to mask bin round(k df_amp / df_mask), in increasing k; the square roots bit
+ * for bit, at spacings whose ratio puts fine bins exactly halfway (ties round away from zero), at
+ * irrational-looking ratios and with fine bins beyond the mask. */
+static void test_mask_binning_exact(void **state)
+{
+    (void)state;
+    const size_t na = 20011, nm = 97;
+    double *amp = test_calloc_d(na), *mask = test_calloc_d(nm), *got = test_calloc_d(nm), *want = test_calloc_d(nm);
+    gsl_rng *r = gsl_rng_alloc(gsl_rng_mt19937);
+    gsl_rng_set(r, 11);
+    for (size_t k = 0; k < na; k++) amp[k] = gsl_rng_uniform_pos(r);
+    for (size_t j = 0; j < nm; j++) mask[j] = 1.0 + (double)j;
+    const double ratios[][2] = {{1.0, 2.0}, {1.0, 4.0}, {0.3, 1.7}, {25000.0 / 1500000.0, 81.43322475570032},
+                                {1.0, 1.0}, {3.0, 1.0}, {1.0 / 3.0, 250.0}};
+    for (size_t c = 0; c < sizeof ratios / sizeof ratios[0]; c++) {
+        const double da = ratios[c][0], dm = ratios[c][1];
+        for (size_t j = 0; j < nm; j++) want[j] = 0.0;
+        for (size_t k = 0; k < na; k++) {
+            const double j = round((double)k * da / dm);
+            if (j < (double)nm) want[(size_t)j] += amp[k] * amp[k];
+        }
+        for (size_t j = 0; j < nm; j++) want[j] = sqrt(want[j]);
+        reb_mask_report rep;
+        const int rc = reb_mask_compare(mask, nm, dm, amp, na, da, NULL, 0, 200.0, got, &rep);
+        assert_true(rc == REB_OK || rc == REB_ENODATA);
+        for (size_t j = 0; j < nm; j++)
+            if (memcmp(&got[j], &want[j], sizeof got[j]) != 0)
+                fail_msg("spacings %g / %g: mask bin %zu is %.17g, the definition gives %.17g", da, dm, j, got[j],
+                         want[j]);
+    }
+    gsl_rng_free(r);
+    free(amp);
+    free(mask);
+    free(got);
+    free(want);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -337,6 +375,7 @@ int main(void)
         cmocka_unit_test(test_welch),
         cmocka_unit_test(test_invalid),
         cmocka_unit_test(test_mask_periodic),
+        cmocka_unit_test(test_mask_binning_exact),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

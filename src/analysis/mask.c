@@ -46,6 +46,16 @@ int reb_mask_compute(const double *pulse, size_t n_pulse, double fs_hz, double p
     return REB_OK;
 }
 
+/* The mask bin of fine bin k: round(k df_amp / df_mask) as computed before (round() written out
+ * for v >= 0: the fraction v - trunc(v) is exact, half away from zero), n_mask beyond the mask. */
+static size_t reb__bin_of(size_t k, double df_amp_hz, double df_mask_hz, size_t n_mask)
+{
+    const double v = (double)k * df_amp_hz / df_mask_hz;
+    if (!(v < (double)n_mask)) return n_mask;
+    const size_t j = (size_t)v + (v - (double)(size_t)v >= 0.5);
+    return j < n_mask ? j : n_mask;
+}
+
 int reb_mask_compare(const double *mask, size_t n_mask, double df_mask_hz, const double *amp,
                      size_t n_amp, double df_amp_hz, const reb_band *bands, size_t n_bands,
                      double floor_db, double *binned, reb_mask_report *rep)
@@ -63,9 +73,20 @@ int reb_mask_compare(const double *mask, size_t n_mask, double df_mask_hz, const
 
     /* Energy of the fine bins summed into the nearest mask bin. */
     for (size_t j = 0; j < n_mask; j++) binned[j] = 0.0;
-    for (size_t k = 0; k < n_amp; k++) {
-        double j = round((double)k * df_amp_hz / df_mask_hz);
-        if (j < (double)n_mask) binned[(size_t)j] += amp[k] * amp[k];
+    /* Fine bin k goes to j = round(k df_amp / df_mask), which grows with k: each mask bin takes one
+     * run of fine bins, whose end is found from a guess with a few exact evaluations (reb__bin_of),
+     * then summed in a register, in increasing k as before (the same bits, without a division, a
+     * libm call and a store-to-load chain through binned[j] per fine bin). */
+    size_t k = 0;
+    for (size_t j = 0; j < n_mask && k < n_amp; j++) {
+        const double guess = ((double)j + 0.5) * (df_mask_hz / df_amp_hz);
+        size_t e = guess < (double)n_amp ? (size_t)guess : n_amp;
+        if (e < k) e = k;
+        while (e > k && reb__bin_of(e - 1, df_amp_hz, df_mask_hz, n_mask) > j) e--;
+        while (e < n_amp && reb__bin_of(e, df_amp_hz, df_mask_hz, n_mask) <= j) e++;
+        double acc = 0.0;
+        for (; k < e; k++) acc += amp[k] * amp[k];
+        binned[j] = acc;
     }
     for (size_t j = 0; j < n_mask; j++) binned[j] = sqrt(binned[j]);
 
