@@ -92,6 +92,12 @@ set(REB_DEPS PkgConfig::FFTW3 PkgConfig::SNDFILE PkgConfig::GSL PkgConfig::MATIO
 add_library(rebsim_obj OBJECT ${REB_LIB_SOURCES})
 target_include_directories(rebsim_obj PUBLIC ${CMAKE_SOURCE_DIR}/include PRIVATE ${CMAKE_SOURCE_DIR}/src)
 target_compile_options(rebsim_obj PRIVATE ${REB_WARNINGS})
+# The library's loops at -O3 in optimised builds (the vectoriser's full cost model: the spectra's
+# read-outs, the envelope's magnitude, the resampling) and math functions without errno (sqrt
+# inlined and vectorised; nothing here reads errno after a math call): the same IEEE operations in
+# the same order, so the same bits (a 60 s `rebsim analyze`: results.h5 byte-identical), and some
+# 5 % less CPU for the whole process (bench_analyze.sh).
+target_compile_options(rebsim_obj PRIVATE -fno-math-errno $<$<CONFIG:Release,RelWithDebInfo>:-O3>)
 # the shared library exports reb_* for callers, not for interposition: calls between its own
 # functions may then be direct and inlined (as in the static library; 30 % of the generation time
 # through Python went to PLT calls without it)
