@@ -1048,6 +1048,20 @@ static int reb__emit_order_signal(void *ctx, const double *x, size_t n)
                        "marker)", n, "angle_rev", "rev", NULL, h->step, "value", h->p->unit, x);
 }
 
+typedef struct {
+    reb__sigsrc *src;
+    double *buf;
+    size_t n;
+} reb__fill_job;
+
+/* Block b of the record into the work buffer. */
+static int reb__fill_block(void *ctx, size_t b, unsigned worker)
+{
+    const reb__fill_job *J = ctx;
+    const size_t j = b * REB__FBLK;
+    return reb__signal_fill(J->src, j, J->n - j < REB__FBLK ? J->n - j : REB__FBLK, J->buf + j, worker);
+}
+
 static int reb__step_time(reb_pipeline *p, const reb_pipeline_input *in, reb__envchain *ch, const reb__samples *sig,
                           const reb__samples *esig)
 {
@@ -1057,9 +1071,9 @@ static int reb__step_time(reb_pipeline *p, const reb_pipeline_input *in, reb__en
     reb__rfft *ft = reb__envchain_rfft(ch);
     reb__sigsrc S = {*sig};
     int rc;
-    /* Sec. 3.1: the full-resolution spectrum, in the work buffer */
-    for (size_t j = 0; j < n1; j += REB__FBLK)
-        (void)reb__signal_fill(&S, j, n1 - j < REB__FBLK ? n1 - j : REB__FBLK, p->buf + j, 0);
+    /* Sec. 3.1: the full-resolution spectrum, in the work buffer (the record copied in on the cores) */
+    reb__fill_job fj = {&S, p->buf, n1};
+    (void)reb__par_for(p->threads, (n1 + REB__FBLK - 1) / REB__FBLK, reb__fill_block, &fj);
     double sum_w = reb__window_apply(p->cfg.spectrum.window, p->buf, n1, p->amp, p->threads);
     reb__rfft_forward(ft, p->buf, p->threads);
     reb__rfft_amplitude(ft, p->buf, sum_w, p->amp, p->threads);
