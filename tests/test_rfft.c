@@ -112,6 +112,33 @@ static void test_hilbert(void **state)
     }
 }
 
+/* The Hilbert transform in one call (reb__rfft_hilbert_transform: on the four-step path the split,
+ * the rotation and the inverse split in one pass) gives the bits of the three calls, on every path
+ * and at 1 and 2 threads. */
+static void test_hilbert_transform_fused(void **state)
+{
+    (void)state;
+    for (size_t li = 0; li < sizeof lengths / sizeof *lengths; li++) {
+        const size_t n = lengths[li];
+        double *x = signal_of(n, (unsigned)li + 5), *b3 = reb__rfft_buf_alloc(n), *b1 = reb__rfft_buf_alloc(n);
+        reb__rfft *t = NULL;
+        assert_int_equal(reb__rfft_create(&t, n, 2), REB_OK);
+        for (unsigned threads = 1; threads <= 2; threads++) {
+            memcpy(b3, x, n * sizeof *x);
+            memcpy(b1, x, n * sizeof *x);
+            reb__rfft_forward(t, b3, threads);
+            reb__rfft_hilbert(t, b3, threads);
+            reb__rfft_inverse(t, b3, threads);
+            reb__rfft_hilbert_transform(t, b1, threads);
+            if (memcmp(b1, b3, n * sizeof *b1) != 0) fail_msg("n = %zu, %u threads: fused Hilbert differs", n, threads);
+        }
+        reb__rfft_destroy(t);
+        reb__rfft_buf_free(b3);
+        reb__rfft_buf_free(b1);
+        free(x);
+    }
+}
+
 /* Amplitudes in natural order, as reb_spectrum computes them (same scaling, to rounding). */
 static void test_amplitude(void **state)
 {
@@ -183,6 +210,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_forward_inverse),
         cmocka_unit_test(test_hilbert),
+        cmocka_unit_test(test_hilbert_transform_fused),
         cmocka_unit_test(test_amplitude),
         cmocka_unit_test(test_threads_bit_identical),
         cmocka_unit_test(test_invalid),

@@ -913,9 +913,7 @@ int reb__envchain_run(reb__envchain *e, const reb__source *src, double *buf, dou
     /* 2. Hilbert transform by FFT: H{x} = IDFT(-j sgn(k) X_k); DC and Nyquist carry no
      * quadrature part. The inverse returns n H{x}; x is recomputed block by block (or kept). */
     if (e->keep) (void)reb__par_for(threads, e->nblk, reb__env_keep, &J);
-    reb__rfft_forward(e->fft, buf, threads);
-    reb__rfft_hilbert(e->fft, buf, threads);
-    reb__rfft_inverse(e->fft, buf, threads);
+    reb__rfft_hilbert_transform(e->fft, buf, threads);
     if ((rc = reb__par_for(threads, (e->nblk + REB__LANES - 1) / REB__LANES, reb__env_magnitude, &J))) return rc;
 
     /* 3. Envelope low-pass (default 500 Hz: keeps the fault harmonics, drops the carrier residue). */

@@ -455,9 +455,7 @@ static double level0(reb_kurtogram *k)
 {
     const size_t n = k->cfg.n;
     memcpy(k->hil, k->xc, n * sizeof *k->hil);
-    reb__rfft_forward(k->ft, k->hil, 1);
-    reb__rfft_hilbert(k->ft, k->hil, 1);
-    reb__rfft_inverse(k->ft, k->hil, 1);
+    reb__rfft_hilbert_transform(k->ft, k->hil, 1);
     const double inv_n = 1.0 / (double)n;
     for (size_t i = 0; i < n; i++) k->hil[i] *= inv_n;
     return band_value(k, 0, k->xc, k->hil, n);

@@ -294,10 +294,47 @@ static inline void reb__split_pair(const reb__rfft *t, fftw_complex *D, size_t k
     }
 }
 
+/* The pair (k, M - k) taken through the forward split, X <- -j X at both bins (the Hilbert
+ * transform: neither is DC or Nyquist) and the inverse split, in registers: the operations of
+ * reb__split_pair forward, reb__rfft_hilbert and reb__split_pair inverse in the same order, so the
+ * same bits as the three passes, in one pass over the spectrum instead of three. */
+static inline void reb__split_pair_hilbert(const reb__rfft *t, fftw_complex *D, size_t k, size_t pk, size_t pm)
+{
+    const double ar = D[pk][0], ai = D[pk][1], br = D[pm][0], bi = D[pm][1];
+    double wr, wi;
+    reb__tw(t, k, &wr, &wi);
+    /* forward: X_k = E + W^k O, X_M-k = conj(E - W^k O) */
+    const double er = 0.5 * (ar + br), ei = 0.5 * (ai - bi);
+    const double dr = 0.5 * (ar - br), di = 0.5 * (ai + bi);
+    const double or_ = di, oi = -dr;
+    const double tr = wr * or_ - wi * oi, ti = wr * oi + wi * or_;
+    const double xkr = er + tr, xki = ei + ti;
+    /* -j (re + j im) = im - j re, at k and (a distinct bin) at M - k */
+    const double Ar = xki, Ai = -xkr;
+    double Br = Ar, Bi = Ai;
+    if (pm != pk) {
+        const double xmr = er - tr, xmi = -(ei - ti);
+        Br = xmi;
+        Bi = -xmr;
+    }
+    /* inverse: E2 = A + conj B, O2 = conj(W^k) (A - conj B) */
+    const double Er = Ar + Br, Ei = Ai - Bi;
+    const double Dr = Ar - Br, Di = Ai + Bi;
+    const double Or = wr * Dr + wi * Di, Oi = wr * Di - wi * Dr;
+    D[pk][0] = Er - Oi;
+    D[pk][1] = Ei + Or;
+    if (pm != pk) {
+        D[pm][0] = Er + Oi;
+        D[pm][1] = -Ei + Or;
+    }
+}
+
+#define REB__SPLIT_HILBERT 2 /* reb__split_job.inverse: forward, -j, inverse in one pass */
+
 typedef struct {
     reb__rfft *t;
     fftw_complex *D;
-    int inverse;
+    int inverse; /* 0 forward, 1 inverse, REB__SPLIT_HILBERT */
 } reb__split_job;
 
 /* Row pair (r, N2 - r) for item r in 1 .. floor(N2/2); row 0 (item 0) pairs with itself. */
@@ -310,8 +347,15 @@ static int reb__split_rows(void *ctx, size_t r, unsigned worker)
     fftw_complex *D = j->D;
     if (r == 0) {
         /* k = k1 N2 (row 0): partner M - k = (N1 - k1) N2 at position N1 - k1 */
-        for (size_t k1 = 1; k1 <= N1 / 2; k1++) reb__split_pair(t, D, k1 * N2, k1, N1 - k1, j->inverse);
-        /* k = 0 with the Nyquist bin in the extra slot M */
+        for (size_t k1 = 1; k1 <= N1 / 2; k1++)
+            if (j->inverse == REB__SPLIT_HILBERT) reb__split_pair_hilbert(t, D, k1 * N2, k1, N1 - k1);
+            else reb__split_pair(t, D, k1 * N2, k1, N1 - k1, j->inverse);
+        /* k = 0 with the Nyquist bin in the extra slot M; the Hilbert transform zeroes both, and the
+         * inverse split of two zeros gives DC 0 + 0, 0 - 0 */
+        if (j->inverse == REB__SPLIT_HILBERT) {
+            D[0][0] = D[0][1] = D[M][0] = D[M][1] = 0.0;
+            return REB_OK;
+        }
         double zr = D[0][0], zi = D[0][1];
         if (!j->inverse) {
             D[0][0] = zr + zi;
@@ -328,10 +372,14 @@ static int reb__split_rows(void *ctx, size_t r, unsigned worker)
     /* k = k1 N2 + r: partner (N1 - 1 - k1) N2 + (N2 - r) */
     const size_t rp = N2 - r;
     const size_t k1_end = rp == r ? (N1 + 1) / 2 : N1; /* a row paired with itself: each pair once */
-    for (size_t k1 = 0; k1 < k1_end; k1++) {
-        size_t k = k1 * N2 + r;
-        reb__split_pair(t, D, k, k1 + N1 * r, (N1 - 1 - k1) + N1 * rp, j->inverse);
-    }
+    if (j->inverse == REB__SPLIT_HILBERT)
+        for (size_t k1 = 0; k1 < k1_end; k1++)
+            reb__split_pair_hilbert(t, D, k1 * N2 + r, k1 + N1 * r, (N1 - 1 - k1) + N1 * rp);
+    else
+        for (size_t k1 = 0; k1 < k1_end; k1++) {
+            size_t k = k1 * N2 + r;
+            reb__split_pair(t, D, k, k1 + N1 * r, (N1 - 1 - k1) + N1 * rp, j->inverse);
+        }
     (void)M;
     return REB_OK;
 }
@@ -366,6 +414,23 @@ void reb__rfft_inverse(reb__rfft *t, double *buf, unsigned threads)
     reb__split(t, j.D, 1, threads);
     (void)reb__par_for(threads, reb__row_items(t), reb__fs_rows, &j);
     (void)reb__par_for(threads, t->N1 / t->B, reb__fs_columns, &j);
+}
+
+void reb__rfft_hilbert_transform(reb__rfft *t, double *buf, unsigned threads)
+{
+    if (!t->fourstep) {
+        reb__rfft_forward(t, buf, threads);
+        reb__rfft_hilbert(t, buf, threads);
+        reb__rfft_inverse(t, buf, threads);
+        return;
+    }
+    if (threads > t->workers) threads = t->workers;
+    reb__fs_job f = {t, (fftw_complex *)buf, 0}, b = {t, (fftw_complex *)buf, 1};
+    (void)reb__par_for(threads, t->N1 / t->B, reb__fs_columns, &f);
+    (void)reb__par_for(threads, reb__row_items(t), reb__fs_rows, &f);
+    reb__split(t, f.D, REB__SPLIT_HILBERT, threads);
+    (void)reb__par_for(threads, reb__row_items(t), reb__fs_rows, &b);
+    (void)reb__par_for(threads, t->N1 / t->B, reb__fs_columns, &b);
 }
 
 /* ---- operations on the spectrum ---- */

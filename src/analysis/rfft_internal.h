@@ -50,6 +50,9 @@ void reb__rfft_forward(reb__rfft *t, double *buf, unsigned threads);
 void reb__rfft_inverse(reb__rfft *t, double *buf, unsigned threads);
 /* Hilbert transform in the spectrum: X_k <- -j X_k for 0 < k < n/2, X_0 and (n even) X_n/2 <- 0. */
 void reb__rfft_hilbert(reb__rfft *t, double *buf, unsigned threads);
+/* buf: real record x -> n H{x}: forward, reb__rfft_hilbert and inverse, the same bits; the
+ * four-step path does the three spectrum passes between them (split, rotation, split) as one. */
+void reb__rfft_hilbert_transform(reb__rfft *t, double *buf, unsigned threads);
 /* Cepstral pre-whitening in the spectrum (prewhiten.h): X_k <- X_k / |X_k| for 0 < k < n/2 (0 where
  * X_k = 0), X_0 and (n even) X_n/2 <- 0. Returns the number of non-zero bins of the two-sided
  * spectrum (each interior bin twice), M of prewhiten.h. One thread (a pass over the bins). */
