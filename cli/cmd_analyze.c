@@ -6,6 +6,8 @@
  * SPDX-License-Identifier: GPL-3.0-or-later */
 #include <jansson.h>
 #include <math.h>
+#include <pthread.h>
+#include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -269,9 +271,52 @@ static int load_folder(args *a)
     return 0;
 }
 
+/* The built-in pulse (sums of damped modes over its 0.5 s: some 5 ms on the cores) made on its own
+ * thread while the output files are created; taken with pulse_wait before the analysis. */
+typedef struct {
+    double fs;
+    reb_signal out;
+    int rc;
+    char msg[512];
+    pthread_t thread;
+    int started;
+} pulse_job;
+
+static void *pulse_main(void *arg)
+{
+    pulse_job *j = arg;
+    j->rc = reb_pulse_builtin(j->fs, &j->out.x, &j->out.n);
+    j->out.fs_hz = j->fs;
+    if (j->rc != REB_OK) snprintf(j->msg, sizeof j->msg, "%s", reb_last_error());
+    return NULL;
+}
+
+/* The pulse of job into *pulse (once): 0, or -1 with the message printed. Joins the thread. */
+static int pulse_wait(pulse_job *j, reb_signal *pulse)
+{
+    if (!j->started) return 0;
+    pthread_join(j->thread, NULL);
+    j->started = 0;
+    if (j->rc != REB_OK) {
+        cli_error(CMD, "built-in pulse: %s", j->msg[0] ? j->msg : reb_strerror(j->rc));
+        return -1;
+    }
+    *pulse = j->out;
+    memset(&j->out, 0, sizeof j->out);
+    return 0;
+}
+
+/* A failed run's job: joined and freed, its failure not reported (another one was). */
+static void pulse_discard(pulse_job *j)
+{
+    if (j->started) pthread_join(j->thread, NULL);
+    j->started = 0;
+    reb_signal_free(&j->out);
+}
+
 /* The base pulse of the mask: --pulse, else the folder's built-in or recorded one. Returns 0 (pulse
  * may be empty: no mask), -1 on error (printed). */
-static int load_pulse(const args *a, double fs, reb_signal *pulse)
+static int load_pulse(const args *a, double fs, reb_signal *pulse, pulse_job *async)
 {
     if (a->pulse) {
         reb_read_options po = reb_read_options_default();
@@ -285,6 +330,16 @@ static int load_pulse(const args *a, double fs, reb_signal *pulse)
         return 0;
     }
     if (a->builtin_pulse) {
+        /* on its own thread when one starts (SIGINT/SIGTERM stay with the main thread) */
+        async->fs = fs;
+        sigset_t block, old;
+        sigemptyset(&block);
+        sigaddset(&block, SIGINT);
+        sigaddset(&block, SIGTERM);
+        pthread_sigmask(SIG_BLOCK, &block, &old);
+        async->started = pthread_create(&async->thread, NULL, pulse_main, async) == 0;
+        pthread_sigmask(SIG_SETMASK, &old, NULL);
+        if (async->started) return 0;
         int rc = reb_pulse_builtin(fs, &pulse->x, &pulse->n);
         if (rc != REB_OK) return cli_lib_error(CMD, "built-in pulse", rc), -1;
         pulse->fs_hz = fs;
@@ -645,6 +700,8 @@ int analyze_run(args *a)
     json_t *jin = json_object();
     cli_prefetch pf;
     cli_prefetch_init(&pf);
+    pulse_job pj; /* the built-in pulse on its own thread */
+    memset(&pj, 0, sizeof pj);
     /* every library message names the option (cli_set_names; reset before returning) */
     const cli_names names = {fields, sizeof fields / sizeof fields[0], 0, {a->input, a->outdir, a->pulse, a->speed}};
     cli_set_names(&names);
@@ -783,9 +840,7 @@ int analyze_run(args *a)
         in.impact_times_s = imp;
         in.n_impacts = r == 0 ? n_imp : 0;
     }
-    if (load_pulse(a, fs, &pulse) != 0) goto done;
-    in.pulse = pulse.x;
-    in.n_pulse = pulse.n;
+    if (load_pulse(a, fs, &pulse, &pj) != 0) goto done;
     releaser rel = {{&speed, &mkarr, &tacho}, a->plot ? in.true_speed_hz : NULL};
     in.release = release;
     in.release_ctx = &rel;
@@ -808,7 +863,10 @@ int analyze_run(args *a)
     c->arrays = a->brief && !a->plot ? 0u : a->brief ? (unsigned)REB_PIPELINE_ENVELOPE : (unsigned)REB_PIPELINE_ARRAYS_DEFAULT;
     if (!a->quiet && (double)n / fs > 60.0) c->progress = progress;
     c->cancel = cli_cancel; /* SIGINT/SIGTERM: stop at the next stage */
-    if ((rc = reb_pipeline_create(&pl, c)) != REB_OK || (rc = reb_pipeline_run(pl, &in)) != REB_OK) {
+    if ((rc = reb_pipeline_create(&pl, c)) == REB_OK && pulse_wait(&pj, &pulse) != 0) goto done;
+    in.pulse = pulse.x;
+    in.n_pulse = pulse.n;
+    if (rc != REB_OK || (rc = reb_pipeline_run(pl, &in)) != REB_OK) {
         const char *msg = reb_last_error(), *tl = "input.tacholess: ";
         const char *opt = strncmp(msg, tl, strlen(tl)) == 0 ? cli_tacholess_option_of(msg + strlen(tl)) : NULL;
         if (opt) cli_error(CMD, "%s (%s)", msg + strlen(tl), opt);
@@ -845,6 +903,7 @@ int analyze_run(args *a)
                a->format == REB_RESULTS_MAT ? "results.mat" : "results.h5");
     status = REB_EXIT_OK;
 done:
+    pulse_discard(&pj);
     reb_free(summary);
     free(input_json);
     free(line);
