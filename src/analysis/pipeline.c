@@ -508,6 +508,26 @@ static int reb__signal_fill(void *ctx, size_t j0, size_t len, double *out, unsig
 }
 
 typedef struct {
+    reb__sigsrc *src;
+    double *buf;
+    size_t n;
+} reb__fill_job;
+
+static int reb__fill_block(void *ctx, size_t b, unsigned worker)
+{
+    const reb__fill_job *J = ctx;
+    const size_t j = b * REB__FBLK;
+    return reb__signal_fill(J->src, j, J->n - j < REB__FBLK ? J->n - j : REB__FBLK, J->buf + j, worker);
+}
+
+/* The first n samples of the signal S into buf (doubles), block by block on the pool's threads. */
+static void reb__fill_record(const reb_pipeline *p, reb__sigsrc *S, size_t n, double *buf)
+{
+    reb__fill_job J = {S, buf, n};
+    (void)reb__par_for(p->threads, (n + REB__FBLK - 1) / REB__FBLK, reb__fill_block, &J);
+}
+
+typedef struct {
     reb__samples s;
     size_t n;
 } reb__finjob;
@@ -883,8 +903,7 @@ static int reb__step_band(reb_pipeline *p, const reb__samples *sig, reb__samples
         reb__rfft *t = NULL;
         if ((rc = reb__rfft_create(&t, nw, p->threads))) return rc;
         reb__sigsrc S = {*sig};
-        for (size_t j = 0; j < nw; j += REB__FBLK)
-            (void)reb__signal_fill(&S, j, nw - j < REB__FBLK ? nw - j : REB__FBLK, p->buf + j, 0);
+        reb__fill_record(p, &S, nw, p->buf);
         rc = reb__prewhiten_buf(t, p->buf, p->threads);
         reb__rfft_destroy(t);
         if (rc) return rc;
@@ -910,7 +929,7 @@ static int reb__step_band(reb_pipeline *p, const reb__samples *sig, reb__samples
     reb_kurtogram *k = NULL;
     if ((rc = reb_kurtogram_create(&k, &kc))) return reb__error_context(rc, "band: ");
     reb__sigsrc S = {*esig};
-    for (size_t j = 0; j < m; j += REB__FBLK) (void)reb__signal_fill(&S, j, m - j < REB__FBLK ? m - j : REB__FBLK, p->buf + j, 0);
+    reb__fill_record(p, &S, m, p->buf);
     reb_kurtogram_band b;
     rc = reb_kurtogram_execute(k, p->buf, &b);
     if (rc == REB_OK) {
@@ -1048,20 +1067,6 @@ static int reb__emit_order_signal(void *ctx, const double *x, size_t n)
                        "marker)", n, "angle_rev", "rev", NULL, h->step, "value", h->p->unit, x);
 }
 
-typedef struct {
-    reb__sigsrc *src;
-    double *buf;
-    size_t n;
-} reb__fill_job;
-
-/* Block b of the record into the work buffer. */
-static int reb__fill_block(void *ctx, size_t b, unsigned worker)
-{
-    const reb__fill_job *J = ctx;
-    const size_t j = b * REB__FBLK;
-    return reb__signal_fill(J->src, j, J->n - j < REB__FBLK ? J->n - j : REB__FBLK, J->buf + j, worker);
-}
-
 static int reb__step_time(reb_pipeline *p, const reb_pipeline_input *in, reb__envchain *ch, const reb__samples *sig,
                           const reb__samples *esig)
 {
@@ -1071,9 +1076,8 @@ static int reb__step_time(reb_pipeline *p, const reb_pipeline_input *in, reb__en
     reb__rfft *ft = reb__envchain_rfft(ch);
     reb__sigsrc S = {*sig};
     int rc;
-    /* Sec. 3.1: the full-resolution spectrum, in the work buffer (the record copied in on the cores) */
-    reb__fill_job fj = {&S, p->buf, n1};
-    (void)reb__par_for(p->threads, (n1 + REB__FBLK - 1) / REB__FBLK, reb__fill_block, &fj);
+    /* Sec. 3.1: the full-resolution spectrum, in the work buffer */
+    reb__fill_record(p, &S, n1, p->buf);
     double sum_w = reb__window_apply(p->cfg.spectrum.window, p->buf, n1, p->amp, p->threads);
     reb__rfft_forward(ft, p->buf, p->threads);
     reb__rfft_amplitude(ft, p->buf, sum_w, p->amp, p->threads);
