@@ -297,7 +297,9 @@ static inline void reb__split_pair(const reb__rfft *t, fftw_complex *D, size_t k
 /* The pair (k, M - k) taken through the forward split, X <- -j X at both bins (the Hilbert
  * transform: neither is DC or Nyquist) and the inverse split, in registers: the operations of
  * reb__split_pair forward, reb__rfft_hilbert and reb__split_pair inverse in the same order, so the
- * same bits as the three passes, in one pass over the spectrum instead of three. */
+ * same bits as the three passes, in one pass over the spectrum instead of three. Written out rather
+ * than as the two reb__split_pair calls on a local copy of the pair, which measured 8-10 % slower
+ * (the copy goes through memory); test_hilbert_transform_fused keeps the two in step, bit for bit. */
 static inline void reb__split_pair_hilbert(const reb__rfft *t, fftw_complex *D, size_t k, size_t pk, size_t pm)
 {
     const double ar = D[pk][0], ai = D[pk][1], br = D[pm][0], bi = D[pm][1];
