@@ -3,6 +3,7 @@
 #ifndef REB_CLI_H
 #define REB_CLI_H
 
+#include <pthread.h>
 #include <stddef.h>
 #include <stdint.h>
 
@@ -156,6 +157,9 @@ int cli_interrupt_check(const char *cmd);
 int cli_commit(const char *cmd, reb_outset *set);
 const char *cli_signal_name(int sig);
 void cli_interrupt_finish(void);
+/* pthread_create(th, fn, arg) with SIGINT and SIGTERM blocked in the new thread, so that they go to
+ * the main thread (whose handler records them). 1 when the thread started, else 0. */
+int cli_thread_start(pthread_t *th, void *(*fn)(void *), void *arg);
 
 /* What a folder written by `rebsim generate` holds, read from its meta.json. */
 typedef struct {

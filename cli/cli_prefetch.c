@@ -6,7 +6,6 @@
 
 #include <math.h>
 #include <pthread.h>
-#include <signal.h>
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
@@ -107,16 +106,7 @@ void cli_prefetch_run(cli_prefetch *p)
         cli_prefetch_current = p;
         return;
     }
-    if (p->n > 1) {
-        /* SIGINT/SIGTERM go to the main thread (its handler records them; cli_interrupt_check) */
-        sigset_t block, old;
-        sigemptyset(&block);
-        sigaddset(&block, SIGINT);
-        sigaddset(&block, SIGTERM);
-        pthread_sigmask(SIG_BLOCK, &block, &old);
-        started = pthread_create(&th, NULL, work, &w) == 0;
-        pthread_sigmask(SIG_SETMASK, &old, NULL);
-    }
+    if (p->n > 1) started = cli_thread_start(&th, work, &w); /* SIGINT/SIGTERM stay with the main thread */
     (void)work(&w);
     if (started) pthread_join(th, NULL);
     pthread_mutex_destroy(&w.lock);

@@ -105,6 +105,18 @@ static void cli_on_signal(int sig)
     cli_signal_seen = sig;
 }
 
+int cli_thread_start(pthread_t *th, void *(*fn)(void *), void *arg)
+{
+    sigset_t block, old;
+    sigemptyset(&block);
+    sigaddset(&block, SIGINT);
+    sigaddset(&block, SIGTERM);
+    pthread_sigmask(SIG_BLOCK, &block, &old);
+    const int started = pthread_create(th, NULL, fn, arg) == 0;
+    pthread_sigmask(SIG_SETMASK, &old, NULL);
+    return started;
+}
+
 void cli_interrupt_install(void)
 {
     struct sigaction sa;

@@ -6,8 +6,6 @@
  * SPDX-License-Identifier: GPL-3.0-or-later */
 #include <jansson.h>
 #include <math.h>
-#include <pthread.h>
-#include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -315,7 +313,8 @@ static void pulse_discard(pulse_job *j)
 }
 
 /* The base pulse of the mask: --pulse, else the folder's built-in or recorded one. Returns 0 (pulse
- * may be empty: no mask), -1 on error (printed). */
+ * may be empty: no mask), -1 on error (printed). The built-in pulse is made by async's thread when
+ * it starts (pulse_wait then gives it, or its error). */
 static int load_pulse(const args *a, double fs, reb_signal *pulse, pulse_job *async)
 {
     if (a->pulse) {
@@ -330,16 +329,8 @@ static int load_pulse(const args *a, double fs, reb_signal *pulse, pulse_job *as
         return 0;
     }
     if (a->builtin_pulse) {
-        /* on its own thread when one starts (SIGINT/SIGTERM stay with the main thread) */
-        async->fs = fs;
-        sigset_t block, old;
-        sigemptyset(&block);
-        sigaddset(&block, SIGINT);
-        sigaddset(&block, SIGTERM);
-        pthread_sigmask(SIG_BLOCK, &block, &old);
-        async->started = pthread_create(&async->thread, NULL, pulse_main, async) == 0;
-        pthread_sigmask(SIG_SETMASK, &old, NULL);
-        if (async->started) return 0;
+        async->fs = fs; /* on its own thread when one starts, else here */
+        if ((async->started = cli_thread_start(&async->thread, pulse_main, async))) return 0;
         int rc = reb_pulse_builtin(fs, &pulse->x, &pulse->n);
         if (rc != REB_OK) return cli_lib_error(CMD, "built-in pulse", rc), -1;
         pulse->fs_hz = fs;
