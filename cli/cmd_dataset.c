@@ -19,7 +19,6 @@
 #include "rebsim/error.h"
 #include "rebsim/io.h"
 
-
 #define CMD "dataset"
 
 #if defined(REB_HAVE_MPI) && defined(REB_MPI_SONAME) && defined(OMPI_MAJOR_VERSION)

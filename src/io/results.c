@@ -884,7 +884,6 @@ static json_t *reb__attr_node(reb_results *r, const char *path, int *rc)
     return o;
 }
 
-/* Set key of path to the number *num or the string str (exactly one given). */
 /* Closes the kept attribute group; -1 when HDF5 failed to. */
 static int reb__attr_group_close(reb_results *r)
 {
@@ -894,6 +893,7 @@ static int reb__attr_group_close(reb_results *r)
     return bad ? -1 : 0;
 }
 
+/* Set key of path to the number *num or the string str (exactly one given). */
 static int reb__attr(reb_results *r, const char *path, const char *key, const double *num, const char *str)
 {
     assert(r);

@@ -115,6 +115,7 @@ static int builtin_fs_error(double fs_hz)
 /* The sampled pulse in blocks of BUILTIN_BLOCK, and the 1 MHz peak search in BUILTIN_BLOCKS parts. */
 #define BUILTIN_BLOCK ((size_t)2048)
 #define BUILTIN_BLOCKS ((size_t)8)
+#define BUILTIN_PEAK_SAMPLES ((size_t)10000) /* the peak search: the first 10 ms at 1 MHz */
 typedef struct {
     mode_set ms;
     double fs_hz, *out;
@@ -128,7 +129,8 @@ static int builtin_block(void *ctx, size_t item, unsigned worker)
     builtin_job *J = ctx;
     if (item < BUILTIN_BLOCKS) {
         double peak = 0.0;
-        for (size_t i = item * 10000 / BUILTIN_BLOCKS; i < (item + 1) * 10000 / BUILTIN_BLOCKS; i++)
+        for (size_t i = item * BUILTIN_PEAK_SAMPLES / BUILTIN_BLOCKS; i < (item + 1) * BUILTIN_PEAK_SAMPLES / BUILTIN_BLOCKS;
+             i++)
             peak = fmax(peak, fabs(clean_pulse(&J->ms, 1e-6 * (double)i)));
         J->peak[item] = peak;
         return REB_OK;
