@@ -122,7 +122,6 @@ static int pl_load(void)
 #define plsabort reb__pl.plsabort
 #define pltr2 reb__pl.pltr2
 
-
 static pthread_mutex_t g_lock = PTHREAD_MUTEX_INITIALIZER;
 static jmp_buf g_jmp;
 static int g_failed;
