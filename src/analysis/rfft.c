@@ -29,13 +29,12 @@ struct reb__rfft {
     int fourstep;
     fftw_plan r2c, c2r;     /* FFTW path: in place on a (n + 2)-double buffer */
     size_t N1, N2, B;       /* four-step: M = N1 x N2; B columns per block (divides N1) */
-    fftw_plan colf, colb;   /* length N2, B interleaved transforms (stride B, distance 1) */
+    fftw_plan colf, colb;   /* length N2, B columns in place in the record (stride N1, distance 1) */
     fftw_plan rowf, rowb;   /* length N1, one contiguous row */
     unsigned shift;         /* twiddle tables of W = exp(-2 pi j e / n), e < n: hi[e >> shift] lo[e & mask] */
     size_t mask;
     double *tw_hi, *tw_lo;  /* complex */
     unsigned workers;
-    fftw_complex **scratch; /* [workers] B x N2 each */
 };
 
 size_t reb__rfft_buflen(size_t n) { return 2 * (n / 2 + 1); }
@@ -98,9 +97,6 @@ void reb__rfft_destroy(reb__rfft *t)
     for (int i = 0; i < 6; i++)
         if (*p[i]) fftw_destroy_plan(*p[i]);
     reb__fftw_unlock();
-    if (t->scratch)
-        for (unsigned w = 0; w < t->workers; w++) fftw_free(t->scratch[w]);
-    free(t->scratch);
     free(t->tw_hi);
     free(t->tw_lo);
     free(t);
@@ -136,24 +132,22 @@ int reb__rfft_create(reb__rfft **out, size_t n, unsigned threads)
         size_t nhi = (n >> s) + 1, nlo = (size_t)1 << s;
         t->tw_hi = reb__malloc_array(2 * nhi, sizeof *t->tw_hi);
         t->tw_lo = reb__malloc_array(2 * nlo, sizeof *t->tw_lo);
-        t->scratch = calloc(t->workers, sizeof *t->scratch);
-        if (!t->tw_hi || !t->tw_lo || !t->scratch) goto fail;
+        if (!t->tw_hi || !t->tw_lo) goto fail;
         for (size_t a = 0; a < nhi; a++) reb__cexp_minus((a << s) % n, n, &t->tw_hi[2 * a], &t->tw_hi[2 * a + 1]);
         for (size_t b = 0; b < nlo; b++) reb__cexp_minus(b % n, n, &t->tw_lo[2 * b], &t->tw_lo[2 * b + 1]);
-        for (unsigned w = 0; w < t->workers; w++)
-            if (!(t->scratch[w] = fftw_malloc(t->B * t->N2 * sizeof(fftw_complex)))) goto fail;
         int n2 = (int)t->N2, n1 = (int)t->N1, B = (int)t->B;
-        fftw_complex *row = fftw_malloc(t->N1 * sizeof *row); /* planning only: never touched */
-        if (!row) goto fail;
+        /* planning only (FFTW_ESTIMATE touches no array): never written, so never faulted in */
+        fftw_complex *rec = fftw_malloc(M * sizeof *rec);
+        if (!rec) goto fail;
         reb__fftw_lock();
-        t->colf = fftw_plan_many_dft(1, &n2, B, t->scratch[0], NULL, B, 1, t->scratch[0], NULL, B, 1, FFTW_FORWARD,
-                                     FFTW_ESTIMATE);
-        t->colb = fftw_plan_many_dft(1, &n2, B, t->scratch[0], NULL, B, 1, t->scratch[0], NULL, B, 1, FFTW_BACKWARD,
-                                     FFTW_ESTIMATE);
-        t->rowf = fftw_plan_dft_1d(n1, row, row, FFTW_FORWARD, FFTW_ESTIMATE);
-        t->rowb = fftw_plan_dft_1d(n1, row, row, FFTW_BACKWARD, FFTW_ESTIMATE);
+        /* B columns where they lie: FFTW buffers the strided transforms itself (one copy in and
+         * out; measured 2x faster than gathering them into an interleaved scratch first) */
+        t->colf = fftw_plan_many_dft(1, &n2, B, rec, NULL, n1, 1, rec, NULL, n1, 1, FFTW_FORWARD, FFTW_ESTIMATE);
+        t->colb = fftw_plan_many_dft(1, &n2, B, rec, NULL, n1, 1, rec, NULL, n1, 1, FFTW_BACKWARD, FFTW_ESTIMATE);
+        t->rowf = fftw_plan_dft_1d(n1, rec, rec, FFTW_FORWARD, FFTW_ESTIMATE);
+        t->rowb = fftw_plan_dft_1d(n1, rec, rec, FFTW_BACKWARD, FFTW_ESTIMATE);
         reb__fftw_unlock();
-        fftw_free(row);
+        fftw_free(rec);
         if (!t->colf || !t->colb || !t->rowf || !t->rowb) {
             rc = reb__error(REB_EINTERNAL, "FFTW could not plan the sub-transforms %zu x %zu of %zu samples", t->N1,
                             t->N2, n);
@@ -203,40 +197,43 @@ typedef struct {
     int inverse;
 } reb__fs_job;
 
-/* Columns c0 .. c0 + B - 1: gather into the worker's scratch (interleaved), transform along n2,
- * twiddle W_M^(n1 k2) (conjugate for the inverse; applied after the forward column transform and
- * before the inverse one), scatter back. */
+/* Columns c0 .. c0 + B - 1 transformed along n2 in place (FFTW buffers them). */
 static int reb__fs_columns(void *ctx, size_t item, unsigned worker)
 {
+    (void)worker;
     const reb__fs_job *j = ctx;
-    reb__rfft *t = j->t;
-    const size_t N1 = t->N1, N2 = t->N2, B = t->B, M = t->M, c0 = item * B;
-    fftw_complex *S = t->scratch[worker], *D = j->D;
-    for (size_t r = 0; r < N2; r++) memcpy(S + B * r, D + c0 + N1 * r, B * sizeof *S);
-    if (!j->inverse) fftw_execute_dft(t->colf, S, S);
-    size_t e[32];
-    double wr[32], wi[32];
-    for (size_t b = 0; b < B; b++) e[b] = 0;
-    const double sg = j->inverse ? -1.0 : 1.0;
-    for (size_t r = 0; r < N2; r++) {
-        /* the row's twiddles first (table look-ups), then the products in a loop the compiler
-         * vectorises: the same operations on each element, the same bits */
-        for (size_t b = 0; b < B; b++) {
-            reb__tw(t, 2 * e[b], &wr[b], &wi[b]); /* W_M^e = W_n^(2e) */
-            wi[b] *= sg;
-            e[b] += c0 + b;
-            if (e[b] >= M) e[b] -= M;
+    const reb__rfft *t = j->t;
+    fftw_complex *D = j->D + item * t->B;
+    fftw_execute_dft(j->inverse ? t->colb : t->colf, D, D);
+    return REB_OK;
+}
+
+/* Row r (k2 = r) times the twiddles W_M^(n1 r), n1 = 0 .. N1 - 1 (conjugate for the inverse):
+ * applied before the forward row transform and after the inverse one, while the row is in cache.
+ * The twiddles of a run of columns first (table look-ups), then the products in a loop the
+ * compiler vectorises. */
+static void reb__fs_twiddle(const reb__rfft *t, fftw_complex *row, size_t r, int inverse)
+{
+    enum { RUN = 64 };
+    const size_t N1 = t->N1, M = t->M;
+    const double sg = inverse ? -1.0 : 1.0;
+    double wr[RUN], wi[RUN];
+    size_t e = 0; /* n1 r mod M */
+    for (size_t c0 = 0; c0 < N1; c0 += RUN) {
+        const size_t len = N1 - c0 < RUN ? N1 - c0 : RUN;
+        for (size_t c = 0; c < len; c++) {
+            reb__tw(t, 2 * e, &wr[c], &wi[c]); /* W_M^e = W_n^(2e) */
+            wi[c] *= sg;
+            e += r;
+            if (e >= M) e -= M;
         }
-        double *z = S[B * r];
-        for (size_t b = 0; b < B; b++) {
-            const double zr = z[2 * b] * wr[b] - z[2 * b + 1] * wi[b], zi = z[2 * b] * wi[b] + z[2 * b + 1] * wr[b];
-            z[2 * b] = zr;
-            z[2 * b + 1] = zi;
+        double *z = row[c0];
+        for (size_t c = 0; c < len; c++) {
+            const double zr = z[2 * c] * wr[c] - z[2 * c + 1] * wi[c], zi = z[2 * c] * wi[c] + z[2 * c + 1] * wr[c];
+            z[2 * c] = zr;
+            z[2 * c + 1] = zi;
         }
     }
-    if (j->inverse) fftw_execute_dft(t->colb, S, S);
-    for (size_t r = 0; r < N2; r++) memcpy(D + c0 + N1 * r, S + B * r, B * sizeof *S);
-    return REB_OK;
 }
 
 static int reb__fs_rows(void *ctx, size_t item, unsigned worker)
@@ -248,7 +245,9 @@ static int reb__fs_rows(void *ctx, size_t item, unsigned worker)
     if (r1 > t->N2) r1 = t->N2;
     for (size_t r = item * REB__ROWS_PER_ITEM; r < r1; r++) {
         fftw_complex *row = j->D + t->N1 * r;
+        if (!j->inverse) reb__fs_twiddle(t, row, r, 0);
         fftw_execute_dft(j->inverse ? t->rowb : t->rowf, row, row);
+        if (j->inverse) reb__fs_twiddle(t, row, r, 1);
     }
     return REB_OK;
 }
