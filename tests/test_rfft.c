@@ -139,6 +139,34 @@ static void test_hilbert_transform_fused(void **state)
     }
 }
 
+/* The forward transform taken straight to the amplitudes (the four-step's split and the amplitude
+ * read-out in one pass): the same bits as the forward transform and reb__rfft_amplitude, on one and
+ * two threads, every length (four-step and FFTW paths). */
+static void test_forward_amplitude_fused(void **state)
+{
+    (void)state;
+    for (size_t li = 0; li < sizeof lengths / sizeof *lengths; li++) {
+        const size_t n = lengths[li], nb = n / 2 + 1;
+        double *x = signal_of(n, (unsigned)li + 11), *buf = reb__rfft_buf_alloc(n), *a2 = test_calloc_d(nb),
+               *a1 = test_calloc_d(nb);
+        reb__rfft *t = NULL;
+        assert_int_equal(reb__rfft_create(&t, n, 2), REB_OK);
+        for (unsigned threads = 1; threads <= 2; threads++) {
+            memcpy(buf, x, n * sizeof *x);
+            reb__rfft_forward(t, buf, threads);
+            reb__rfft_amplitude(t, buf, 0.37 * (double)n, a2, threads);
+            memcpy(buf, x, n * sizeof *x);
+            reb__rfft_forward_amplitude(t, buf, 0.37 * (double)n, a1, threads);
+            if (memcmp(a1, a2, nb * sizeof *a1) != 0) fail_msg("n = %zu, %u threads: fused amplitudes differ", n, threads);
+        }
+        reb__rfft_destroy(t);
+        reb__rfft_buf_free(buf);
+        free(a1);
+        free(a2);
+        free(x);
+    }
+}
+
 /* Amplitudes in natural order, as reb_spectrum computes them (same scaling, to rounding). */
 static void test_amplitude(void **state)
 {
@@ -211,6 +239,7 @@ int main(void)
         cmocka_unit_test(test_forward_inverse),
         cmocka_unit_test(test_hilbert),
         cmocka_unit_test(test_hilbert_transform_fused),
+        cmocka_unit_test(test_forward_amplitude_fused),
         cmocka_unit_test(test_amplitude),
         cmocka_unit_test(test_threads_bit_identical),
         cmocka_unit_test(test_invalid),

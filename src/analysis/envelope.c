@@ -930,8 +930,7 @@ int reb__envchain_run(reb__envchain *e, const reb__source *src, double *buf, dou
 
     /* The envelope spectrum, in the scaling of spectrum.h (coherent sum of the window). */
     double sum_w = reb__window_apply(e->cfg.window, buf, n, e->part, threads);
-    reb__rfft_forward(e->fft, buf, threads);
-    reb__rfft_amplitude(e->fft, buf, sum_w, amp, threads);
+    reb__rfft_forward_amplitude(e->fft, buf, sum_w, amp, threads);
     return REB_OK;
 }
 

@@ -1079,8 +1079,7 @@ static int reb__step_time(reb_pipeline *p, const reb_pipeline_input *in, reb__en
     /* Sec. 3.1: the full-resolution spectrum, in the work buffer */
     reb__fill_record(p, &S, n1, p->buf);
     double sum_w = reb__window_apply(p->cfg.spectrum.window, p->buf, n1, p->amp, p->threads);
-    reb__rfft_forward(ft, p->buf, p->threads);
-    reb__rfft_amplitude(ft, p->buf, sum_w, p->amp, p->threads);
+    reb__rfft_forward_amplitude(ft, p->buf, sum_w, p->amp, p->threads);
     if ((rc = reb__table1(p, NULL, "spectrum", "one-sided amplitude spectrum of the record", nb, "f_hz", "Hz", NULL, df,
                           "amplitude", p->unit, p->amp)))
         return rc;

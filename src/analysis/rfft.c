@@ -256,6 +256,14 @@ static size_t reb__row_items(const reb__rfft *t) { return (t->N2 + REB__ROWS_PER
 
 /* ---- split between the complex DFT of z_m = x_2m + j x_2m+1 and the real spectrum ---- */
 
+/* |c (re + j im)|: sqrt of the sum of squares (within 1 ulp of hypot, some 10 times faster), hypot
+ * where the squares could under- or overflow. */
+static inline double reb__amp_of(double re, double im, double c)
+{
+    const double r = c * re, i = c * im, s = r * r + i * i;
+    return s > 0x1p-1000 && s < 0x1p1000 ? sqrt(s) : hypot(r, i);
+}
+
 /* Complex position of bin k < M in the transposed layout. */
 static inline size_t reb__pos(const reb__rfft *t, size_t k) { return k / t->N2 + t->N1 * (k % t->N2); }
 
@@ -264,70 +272,84 @@ static inline size_t reb__pos(const reb__rfft *t, size_t k) { return k / t->N2 +
  * X_M-k = conj(E - W^k O). Inverse (twice the exact inverse, so that the complex inverse DFT gives
  * n x): E2 = X_k + conj X_M-k, O2 = conj(W^k) (X_k - conj X_M-k), Z_k = E2 + j O2,
  * Z_M-k = conj(E2) + j conj(O2). */
+typedef struct {
+    double kr, ki, mr, mi; /* X_k, X_M-k (the latter meaningless when pm == pk) */
+    double wr, wi;         /* W^k */
+} reb__pair;
+
+/* The forward split of the pair, in registers (the callers below store it, take it on through the
+ * Hilbert transform, or straight to its amplitudes: the same operations, the same bits). */
+static inline reb__pair reb__split_fwd(const reb__rfft *t, fftw_complex *D, size_t k, size_t pk, size_t pm)
+{
+    const double ar = D[pk][0], ai = D[pk][1], br = D[pm][0], bi = D[pm][1];
+    reb__pair q;
+    reb__tw(t, k, &q.wr, &q.wi);
+    const double er = 0.5 * (ar + br), ei = 0.5 * (ai - bi);
+    const double dr = 0.5 * (ar - br), di = 0.5 * (ai + bi); /* (Z_k - conj Z_M-k) / 2 */
+    const double or_ = di, oi = -dr;                         /* O = -j d */
+    const double tr = q.wr * or_ - q.wi * oi, ti = q.wr * oi + q.wi * or_;
+    q.kr = er + tr;
+    q.ki = ei + ti;
+    q.mr = er - tr;
+    q.mi = -(ei - ti);
+    return q;
+}
+
+/* The inverse split of the pair A = X_k, B = X_M-k into positions pk, pm. */
+static inline void reb__split_inv(fftw_complex *D, size_t pk, size_t pm, double Ar, double Ai, double Br, double Bi,
+                                  double wr, double wi)
+{
+    const double Er = Ar + Br, Ei = Ai - Bi;                    /* E2 */
+    const double Dr = Ar - Br, Di = Ai + Bi;                    /* X_k - conj X_M-k */
+    const double Or = wr * Dr + wi * Di, Oi = wr * Di - wi * Dr; /* conj(W) d */
+    D[pk][0] = Er - Oi;                                         /* E2 + j O2 */
+    D[pk][1] = Ei + Or;
+    if (pm != pk) {
+        D[pm][0] = Er + Oi; /* conj(E2) + j conj(O2) */
+        D[pm][1] = -Ei + Or;
+    }
+}
+
 static inline void reb__split_pair(const reb__rfft *t, fftw_complex *D, size_t k, size_t pk, size_t pm, int inverse)
 {
-    double ar = D[pk][0], ai = D[pk][1], br = D[pm][0], bi = D[pm][1];
+    if (!inverse) {
+        const reb__pair q = reb__split_fwd(t, D, k, pk, pm);
+        D[pk][0] = q.kr;
+        D[pk][1] = q.ki;
+        if (pm != pk) {
+            D[pm][0] = q.mr;
+            D[pm][1] = q.mi;
+        }
+        return;
+    }
     double wr, wi;
     reb__tw(t, k, &wr, &wi);
-    if (!inverse) {
-        double er = 0.5 * (ar + br), ei = 0.5 * (ai - bi);
-        double dr = 0.5 * (ar - br), di = 0.5 * (ai + bi); /* (Z_k - conj Z_M-k) / 2 */
-        double or_ = di, oi = -dr;                         /* O = -j d */
-        double tr = wr * or_ - wi * oi, ti = wr * oi + wi * or_;
-        D[pk][0] = er + tr;
-        D[pk][1] = ei + ti;
-        if (pm != pk) {
-            D[pm][0] = er - tr;
-            D[pm][1] = -(ei - ti);
-        }
-    } else {
-        double er = ar + br, ei = ai - bi; /* E2 */
-        double dr = ar - br, di = ai + bi; /* X_k - conj X_M-k */
-        double or_ = wr * dr + wi * di, oi = wr * di - wi * dr; /* conj(W) d */
-        D[pk][0] = er - oi;                 /* E2 + j O2 */
-        D[pk][1] = ei + or_;
-        if (pm != pk) {
-            D[pm][0] = er + oi;             /* conj(E2) + j conj(O2) */
-            D[pm][1] = -ei + or_;
-        }
-    }
+    reb__split_inv(D, pk, pm, D[pk][0], D[pk][1], D[pm][0], D[pm][1], wr, wi);
 }
 
 /* The pair (k, M - k) taken through the forward split, X <- -j X at both bins (the Hilbert
  * transform: neither is DC or Nyquist) and the inverse split, in registers: the operations of
  * reb__split_pair forward, reb__rfft_hilbert and reb__split_pair inverse in the same order, so the
- * same bits as the three passes, in one pass over the spectrum instead of three. Written out rather
- * than as the two reb__split_pair calls on a local copy of the pair, which measured 8-10 % slower
- * (the copy goes through memory); test_hilbert_transform_fused keeps the two in step, bit for bit. */
+ * same bits as the three passes, in one pass over the spectrum instead of three
+ * (test_hilbert_transform_fused keeps the two in step, bit for bit). */
 static inline void reb__split_pair_hilbert(const reb__rfft *t, fftw_complex *D, size_t k, size_t pk, size_t pm)
 {
-    const double ar = D[pk][0], ai = D[pk][1], br = D[pm][0], bi = D[pm][1];
-    double wr, wi;
-    reb__tw(t, k, &wr, &wi);
-    /* forward: X_k = E + W^k O, X_M-k = conj(E - W^k O) */
-    const double er = 0.5 * (ar + br), ei = 0.5 * (ai - bi);
-    const double dr = 0.5 * (ar - br), di = 0.5 * (ai + bi);
-    const double or_ = di, oi = -dr;
-    const double tr = wr * or_ - wi * oi, ti = wr * oi + wi * or_;
-    const double xkr = er + tr, xki = ei + ti;
+    const reb__pair q = reb__split_fwd(t, D, k, pk, pm);
     /* -j (re + j im) = im - j re, at k and (a distinct bin) at M - k */
-    const double Ar = xki, Ai = -xkr;
-    double Br = Ar, Bi = Ai;
-    if (pm != pk) {
-        const double xmr = er - tr, xmi = -(ei - ti);
-        Br = xmi;
-        Bi = -xmr;
-    }
-    /* inverse: E2 = A + conj B, O2 = conj(W^k) (A - conj B) */
-    const double Er = Ar + Br, Ei = Ai - Bi;
-    const double Dr = Ar - Br, Di = Ai + Bi;
-    const double Or = wr * Dr + wi * Di, Oi = wr * Di - wi * Dr;
-    D[pk][0] = Er - Oi;
-    D[pk][1] = Ei + Or;
-    if (pm != pk) {
-        D[pm][0] = Er + Oi;
-        D[pm][1] = -Ei + Or;
-    }
+    const double Ar = q.ki, Ai = -q.kr;
+    const double Br = pm != pk ? q.mi : Ar, Bi = pm != pk ? -q.mr : Ai;
+    reb__split_inv(D, pk, pm, Ar, Ai, Br, Bi, q.wr, q.wi);
+}
+
+/* The pair (k, M - k) through the forward split and straight to the one-sided amplitudes
+ * c |X_k|, c |X_M-k| (natural order): the operations of reb__split_pair forward and
+ * reb__rfft_amplitude, the same bits, without storing the spectrum and reading it back. */
+static inline void reb__split_pair_amp(const reb__rfft *t, fftw_complex *D, size_t k, size_t pk, size_t pm,
+                                       double c, double *amp)
+{
+    const reb__pair q = reb__split_fwd(t, D, k, pk, pm);
+    amp[k] = reb__amp_of(q.kr, q.ki, c);
+    if (pm != pk) amp[t->M - k] = reb__amp_of(q.mr, q.mi, c);
 }
 
 #define REB__SPLIT_HILBERT 2 /* reb__split_job.inverse: forward, -j, inverse in one pass */
@@ -385,6 +407,34 @@ static int reb__split_rows(void *ctx, size_t r, unsigned worker)
     return REB_OK;
 }
 
+typedef struct {
+    const reb__rfft *t;
+    fftw_complex *D; /* read only */
+    double *amp;
+    double s1, s2; /* 1 / sum_w at DC and Nyquist, 2 / sum_w elsewhere */
+} reb__split_amp_job;
+
+/* Row pair (r, N2 - r) as reb__split_rows forward, to the amplitudes. */
+static int reb__split_amp_rows(void *ctx, size_t r, unsigned worker)
+{
+    (void)worker;
+    const reb__split_amp_job *j = ctx;
+    const reb__rfft *t = j->t;
+    const size_t N1 = t->N1, N2 = t->N2;
+    fftw_complex *D = j->D;
+    if (r == 0) {
+        for (size_t k1 = 1; k1 <= N1 / 2; k1++) reb__split_pair_amp(t, D, k1 * N2, k1, N1 - k1, j->s2, j->amp);
+        const double zr = D[0][0], zi = D[0][1];
+        j->amp[0] = reb__amp_of(zr + zi, 0.0, j->s1);
+        j->amp[t->M] = reb__amp_of(zr - zi, 0.0, j->s1);
+        return REB_OK;
+    }
+    const size_t rp = N2 - r, k1_end = rp == r ? (N1 + 1) / 2 : N1;
+    for (size_t k1 = 0; k1 < k1_end; k1++)
+        reb__split_pair_amp(t, D, k1 * N2 + r, k1 + N1 * r, (N1 - 1 - k1) + N1 * rp, j->s2, j->amp);
+    return REB_OK;
+}
+
 static void reb__split(reb__rfft *t, fftw_complex *D, int inverse, unsigned threads)
 {
     reb__split_job j = {t, D, inverse};
@@ -402,6 +452,22 @@ void reb__rfft_forward(reb__rfft *t, double *buf, unsigned threads)
     (void)reb__par_for(threads, t->N1 / t->B, reb__fs_columns, &j);
     (void)reb__par_for(threads, reb__row_items(t), reb__fs_rows, &j);
     reb__split(t, j.D, 0, threads);
+}
+
+void reb__rfft_forward_amplitude(reb__rfft *t, double *buf, double sum_w, double *amp, unsigned threads)
+{
+    if (!t->fourstep) {
+        reb__rfft_forward(t, buf, threads);
+        reb__rfft_amplitude(t, buf, sum_w, amp, threads);
+        return;
+    }
+    if (threads > t->workers) threads = t->workers;
+    reb__fs_job j = {t, (fftw_complex *)buf, 0};
+    (void)reb__par_for(threads, t->N1 / t->B, reb__fs_columns, &j);
+    (void)reb__par_for(threads, reb__row_items(t), reb__fs_rows, &j);
+    /* the factors as reb__rfft_amplitude: (1 or 2) / sum_w */
+    reb__split_amp_job a = {t, j.D, amp, 1.0 / sum_w, 2.0 / sum_w};
+    (void)reb__par_for(threads, t->N2 / 2 + 1, reb__split_amp_rows, &a);
 }
 
 void reb__rfft_inverse(reb__rfft *t, double *buf, unsigned threads)
@@ -496,14 +562,6 @@ void reb__rfft_bin(const reb__rfft *t, const double *buf, size_t k, double *re, 
     size_t p = (!t->fourstep || k == t->M) ? k : reb__pos(t, k);
     *re = buf[2 * p];
     *im = buf[2 * p + 1];
-}
-
-/* |c (re + j im)|: sqrt of the sum of squares (within 1 ulp of hypot, some 10 times faster), hypot
- * where the squares could under- or overflow. */
-static inline double reb__amp_of(double re, double im, double c)
-{
-    const double r = c * re, i = c * im, s = r * r + i * i;
-    return s > 0x1p-1000 && s < 0x1p1000 ? sqrt(s) : hypot(r, i);
 }
 
 /* Tile item: k1 in [a, a + T), k2 in [b, b + T) of the transposed layout, written in natural order. */
