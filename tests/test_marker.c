@@ -128,6 +128,80 @@ static void test_reconstruct_sparse_sine(void **state)
     free(b);
 }
 
+/* The speed comparison against its definition sample by sample: the grid speed of
+ * reb_marker_speed_grid (the interpolation between the interval midpoints, evaluated at each
+ * t = i / fs) minus the truth, squared errors summed in sample order per block of REB__FBLK and
+ * the blocks added in order, over the samples from the first to the last midpoint: the same bits
+ * as reb_markers_compare, which takes each marker interval's samples together. On the paper's
+ * record (order 4.88 and 1), on markers whose midpoints fall on samples, with 2 and 3 markers, on 1
+ * and 2 threads. */
+static void check_compare_per_sample(const double *t, size_t m, double order, const double *truth, size_t n,
+                                     double fs)
+{
+    double *grid = test_calloc_d(n);
+    assert_int_equal(reb_marker_speed_grid(t, m, order, fs, n, grid), REB_OK);
+    const double first = 0.5 * (t[0] + t[1]), last = 0.5 * (t[m - 2] + t[m - 1]);
+    double s2 = 0.0, mx = 0.0;
+    size_t count = 0;
+    for (size_t b0 = 0; b0 < n; b0 += REB__FBLK) {
+        double part = 0.0;
+        for (size_t i = b0; i < n && i < b0 + REB__FBLK; i++) {
+            const double ti = (double)i / fs;
+            if (ti < first || ti > last) continue;
+            const double e = fabs(grid[i] - truth[i]);
+            part += e * e;
+            mx = e > mx ? e : mx;
+            count++;
+        }
+        s2 += part;
+    }
+    assert_true(count > 0);
+    for (unsigned th = 1; th <= 2; th++) {
+        reb_marker_compare got;
+        assert_int_equal(reb__markers_compare_mt(t, m, order, truth, n, fs, NULL, 0, th, &got), REB_OK);
+        assert_int_equal(got.n_speed, count);
+        assert_true(got.speed_max_hz == mx);
+        assert_true(got.speed_rms_hz == sqrt(s2 / (double)count));
+        /* against the grid speed itself every error is zero, also on a midpoint where the two
+         * intervals meeting there differ in the last bit (an error of one ulp would show) */
+        assert_int_equal(reb__markers_compare_mt(t, m, order, grid, n, fs, NULL, 0, th, &got), REB_OK);
+        assert_int_equal(got.n_speed, count);
+        assert_true(got.speed_max_hz == 0.0 && got.speed_rms_hz == 0.0);
+    }
+    free(grid);
+}
+
+static void test_marker_compare_per_sample(void **state)
+{
+    (void)state;
+    double *speed = test_calloc_d(N), *truth = test_calloc_d(N), t[200];
+    reb_speed *sp = paper_speed(speed);
+    for (size_t i = 0; i < N; i++) truth[i] = speed[i] + 0.02 * sin(0.0031 * (double)i);
+    for (int pass = 0; pass < 2; pass++) {
+        const double order = pass ? 4.88 : 1.0;
+        reb_recon_config rc = reb_recon_config_default(FS, order);
+        size_t m = 0;
+        assert_int_equal(reb_markers_reconstruct(&rc, speed, N, NULL, t, 200, &m), REB_OK);
+        check_compare_per_sample(t, m, order, truth, N, FS);
+    }
+    /* midpoints exactly on samples (markers on even samples at 1024 Hz, intervals of 2 to 30
+     * samples, neighbours up to 5 times apart in speed, where the two intervals meeting at a
+     * midpoint give different values there): a sample on a midpoint is the interval's that ends
+     * there */
+    const size_t n2 = 3 * 1024;
+    double *tr2 = test_calloc_d(n2), t2[200];
+    for (size_t i = 0; i < n2; i++) tr2[i] = 64.0 + 3.0 * sin(0.01 * (double)i);
+    size_t m2 = 0, a = 0;
+    for (size_t k = 0; k < 150; k++, a += 1 + 4 * (k % 2) + (k * k) % 11) t2[m2++] = 2.0 * (double)a / 1024.0;
+    check_compare_per_sample(t2, m2, 1.0, tr2, n2, 1024.0);
+    check_compare_per_sample(t2 + 10, 2, 1.0, tr2, n2, 1024.0);
+    check_compare_per_sample(t2 + 20, 3, 2.0, tr2, n2, 1024.0);
+    reb_speed_destroy(sp);
+    free(speed);
+    free(truth);
+    free(tr2);
+}
+
 static void test_marker_speed(void **state)
 {
     (void)state;
@@ -445,6 +519,7 @@ int main(void)
         cmocka_unit_test(test_reconstruct_bearing),
         cmocka_unit_test(test_reconstruct_sparse_sine),
         cmocka_unit_test(test_marker_speed),
+        cmocka_unit_test(test_marker_compare_per_sample),
         cmocka_unit_test(test_tacho),
         cmocka_unit_test(test_invalid),
         cmocka_unit_test(test_reconstruct_threads),

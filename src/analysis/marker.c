@@ -503,28 +503,62 @@ typedef struct {
     reb__cmp_part *part;
 } reb__cmp_job;
 
+/* Samples per run of the comparison's vectorised part. */
+#define REB__CMP_RUN 256
+
 /* The marker speed interpolated between midpoints, compared sample by sample where it is an
- * interpolation (between the first and the last midpoint), not an extrapolation. */
+ * interpolation (between the first and the last midpoint), not an extrapolation. Each sample's
+ * error is what reb__mcursor_speed gives at t = i / fs_hz, to the bit; the samples of one marker
+ * interval are taken together: their errors in a loop without branches (which the compiler
+ * vectorises: two divisions per sample), then added up in sample order. */
 static int reb__cmp_block(const reb__cmp_job *J, size_t b, reb__cmp_part *P)
 {
     size_t j0, j1;
     reb__block_range(b, J->n, &j0, &j1);
     int rc = reb__check_finite_range(J->true_hz, j0, j1, "true speed");
     if (rc) return rc;
-    const double *t_s = J->t_s;
+    const double *t_s = J->t_s, *tru = J->true_hz, fs = J->fs_hz;
     const size_t m = J->m;
     const double first = 0.5 * (t_s[0] + t_s[1]), last = 0.5 * (t_s[m - 2] + t_s[m - 1]);
-    reb__mcursor c = reb__mcursor_at(t_s, m, (double)j0 / J->fs_hz);
+    reb__mcursor c = reb__mcursor_at(t_s, m, (double)j0 / fs);
     reb__cmp_part q = {0.0, 0.0, 0};
-    double di = (double)j0; /* (double)i, exact (i < 2^53), without a conversion per sample */
-    for (size_t i = j0; i < j1; i++, di += 1.0) {
-        double t = di / J->fs_hz;
-        if (t < first) continue;
+    double e[REB__CMP_RUN];
+    size_t i = j0;
+    while (i < j1 && (double)i / fs < first) i++;
+    while (i < j1) {
+        const double t = (double)i / fs;
         if (t > last) break; /* t only increases */
-        double e = fabs(reb__mcursor_speed(&c, t_s, m, J->order, t) - J->true_hz[i]);
-        q.s2 += e * e;
-        if (e > q.max_hz) q.max_hz = e; /* fmax for finite values, without its call */
-        q.count++;
+        if (m == 2) { /* one interval: its speed, constant */
+            e[0] = fabs(reb__mcursor_speed(&c, t_s, m, J->order, t) - tru[i]);
+            q.s2 += e[0] * e[0];
+            if (e[0] > q.max_hz) q.max_hz = e[0];
+            q.count++;
+            i++;
+            continue;
+        }
+        /* the interval of t as reb__mcursor_speed finds it (first <= t <= last: an interpolation;
+         * at t = first its formula gives the first interval's speed, as the constant branch) */
+        while (c.j + 2 < m && 0.5 * (t_s[c.j + 1] + t_s[c.j + 2]) < t) c.j++;
+        const double *p = t_s + c.j;
+        const double ma = 0.5 * (p[0] + p[1]), mb = 0.5 * (p[1] + p[2]);
+        const double ha = 1.0 / (J->order * (p[1] - p[0])), hb = 1.0 / (J->order * (p[2] - p[1]));
+        const double den = mb - ma, dh = hb - ha;
+        /* its samples: i .. end - 1, those with i / fs <= mb (a prefix: i / fs increases with i) */
+        const double est = mb * fs;
+        size_t end = est >= (double)j1 ? j1 : est > (double)(i + 1) ? (size_t)est : i + 1;
+        while (end > i + 1 && (double)(end - 1) / fs > mb) end--;
+        while (end < j1 && (double)end / fs <= mb) end++;
+        for (size_t k0 = i; k0 < end; k0 += REB__CMP_RUN) {
+            const int len = (int)(end - k0 < REB__CMP_RUN ? end - k0 : REB__CMP_RUN);
+            const double base = (double)k0, *tk = tru + k0; /* base + (double)k: exact, (double)(k0 + k) */
+            for (int k = 0; k < len; k++) e[k] = fabs(ha + ((base + (double)k) / fs - ma) / den * dh - tk[k]);
+            for (int k = 0; k < len; k++) {
+                q.s2 += e[k] * e[k];
+                if (e[k] > q.max_hz) q.max_hz = e[k]; /* fmax for finite values, without its call */
+            }
+            q.count += (size_t)len;
+        }
+        i = end;
     }
     *P = q;
     return REB_OK;
