@@ -335,18 +335,19 @@ static void assert_blocks_in_lanes(const reb_filter *f, const reb__ckpt *ck, con
     }
 }
 
-/* Segmented passes (envelope.c): a record of 2^19 samples or more runs in segments of 2^18 with
+/* Segmented passes (envelope.c): a record of 2^17 samples or more runs in segments of 2^16 with
  * warmed-up states. Against the same filter run as one recursion: equal to rounding, i.e. apart by
  * at most twice what a change of the input by one ulp per sample does to the one recursion (the
  * recursions carry rounding: poles near 1 amplify it; a too short warm-up would show as a step at
  * each segment start, orders of magnitude above that); the same bits at 1 and 2
  * threads; and every block recomputed from the checkpoints equals the run. A record with a strong
  * slow component (the high-pass removes 1000 times its output), high-pass and low-pass, orders 4
- * and 3, odd and even extensions, a low-pass cut-off of 40 Hz at 25 kHz (a long warm-up). */
+ * and 3, odd and even extensions, a low-pass cut-off of 60 Hz at 25 kHz (a long warm-up: some
+ * 13500 samples of a 65536-sample segment). */
 static void test_filtfilt_segments(void **state)
 {
     (void)state;
-    const size_t n = 5 * ((size_t)1 << 18) + 54321, nb = (n + REB__FBLK - 1) / REB__FBLK;
+    const size_t n = 5 * ((size_t)1 << 16) + 54321, nb = (n + REB__FBLK - 1) / REB__FBLK;
     double *x = test_calloc_d(n), *y1 = test_calloc_d(n), *y2 = test_calloc_d(n), *y3 = test_calloc_d(n),
            *u = test_calloc_d(REB__LANES * REB__FBLK);
     for (size_t i = 0; i < n; i++)
@@ -365,7 +366,7 @@ static void test_filtfilt_segments(void **state)
         double fc;
         int even;
     } cases[5] = {{REB_FILTER_HIGHPASS, 4, 2000.0, 0}, {REB_FILTER_LOWPASS, 4, 500.0, 1}, {REB_FILTER_HIGHPASS, 3, 2000.0, 0},
-                  {REB_FILTER_LOWPASS, 3, 500.0, 0}, {REB_FILTER_LOWPASS, 4, 40.0, 1}};
+                  {REB_FILTER_LOWPASS, 3, 500.0, 0}, {REB_FILTER_LOWPASS, 4, 60.0, 1}};
     for (int c = 0; c < 5; c++) {
         reb_filter *f = NULL;
         assert_int_equal(reb_filter_create(&f, cases[c].kind, cases[c].order, cases[c].fc, 25000.0, n), REB_OK);

@@ -53,8 +53,8 @@ typedef struct {
 } reb__ckpt;
 
 /* The filtfilt of reb_filter_filtfilt, x[n] into y[n] (x == y allowed), on up to `threads` threads, storing the
- * checkpoints when ck is not NULL. A record of 2^19 samples or more (with checkpoint blocks that
- * divide 2^18) runs in segments of 2^18 samples, each started from states warmed up on the samples
+ * checkpoints when ck is not NULL. A record of 2^17 samples or more (with checkpoint blocks that
+ * divide 2^16) runs in segments of 2^16 samples, each started from states warmed up on the samples
  * before it (envelope.c, "segmented passes": the states then differ from one recursion over the
  * whole record by less than 1e-28 of their size, so the outputs by rounding), up to REB__LANES
  * segments per work item side by side in lanes (reb__filter_set_lanes); otherwise as one
@@ -88,7 +88,7 @@ void reb__filter_span_lanes(const reb_filter *f, double (*const *z)[2], const do
                             size_t len, int backward, int lanes);
 
 /* Tests: on = 0 runs every record as one recursion (the reference of the segmented passes); on = 1
- * restores the segments (when the filter has them: a record length of 2^19 or more planned). */
+ * restores the segments (when the filter has them: a record length of 2^17 or more planned). */
 void reb__filter_set_segments(reb_filter *f, int on);
 
 /* Tests and benchmarks: at most `lanes` (clamped to 1 .. REB__LANES; default REB__LANES) segments

@@ -106,8 +106,11 @@ static void reb__butter_design(reb_filter *f)
  * difference to the unsegmented pass is rounding, test_envelope). The cut depends on the record
  * length only, never on the thread count: the result is the same bits at any thread count. Up to
  * f->lanes (REB__LANES) consecutive segments form one work item and run side by side in lanes
- * (reb__seg_run): the same bits as each alone. */
-#define REB__FSEG ((size_t)1 << 18)
+ * (reb__seg_run): the same bits as each alone. One checkpoint block per segment (2^16 samples): a
+ * 2.36 M-sample angle record has 36 segments, 9 work items, where 2^18 gave 9 segments in items of
+ * 4, 4 and 1 and left one of two threads idle for a third of each pass (4.8 -> 3.7 ms per filtfilt
+ * at 2 threads; the warm-up, some 300-2000 samples for the chain's filters, costs 0.5-3 %). */
+#define REB__FSEG ((size_t)1 << 16)
 #define REB__FWARM_TOL 1e-28
 
 static int reb__filter_plan_segments(reb_filter *f)
@@ -117,7 +120,7 @@ static int reb__filter_plan_segments(reb_filter *f)
     /* The longest zero-input response over the unit states: each state of each section set to 1,
      * the cascade run on zero input until every state stays below the tolerance for 64 steps. */
     size_t warm = 0;
-    const size_t cap = REB__FSEG / 8;
+    const size_t cap = REB__FSEG / 4;
     for (int u = 0; u < 2 * f->n_sec; u++) {
         double z[REB__MAX_SEC][2];
         memset(z, 0, sizeof z);
@@ -133,7 +136,7 @@ static int reb__filter_plan_segments(reb_filter *f)
             }
             quiet = big < REB__FWARM_TOL ? quiet + 1 : 0;
         }
-        if (quiet < 64) return REB_OK; /* too slow a decay for a warm-up of at most an eighth segment: off */
+        if (quiet < 64) return REB_OK; /* too slow a decay for a warm-up of at most a quarter segment: off */
         if (k > warm) warm = k;
     }
     f->save = reb__malloc_array(f->n_max / REB__FSEG, warm * sizeof *f->save);
