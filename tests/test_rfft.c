@@ -22,9 +22,12 @@
 #define PI 3.14159265358979323846
 
 /* FFTW paths (odd, even, prime; below the four-step size) and four-step lengths: 2^18
- * (M = 256 x 512), 300000 (M = 375 x 400), 2 x 3^4 x 5^3 x 7^2 = 992250 (M = 675 x 735) and one
- * with an odd column count. */
-static const size_t lengths[] = {2, 7, 1000, 999, 997, 38880, 262144, 300000, 992250, 2 * 81 * 3125};
+ * (M = 256 x 512), 300000 (M = 375 x 400), 2 x 3^4 x 5^3 x 7^2 = 992250 (M = 675 x 735), one
+ * with an odd column count, and two whose columns are longer than 4096 points, so gathered into
+ * the scratch before FFTW transforms them (M = 67 x 4099 with B = 1, 96 x 4111 with B = 32; prime
+ * column lengths). */
+static const size_t lengths[] = {2,      7,      1000,   999, 997, 38880, 262144, 300000, 992250, 2 * 81 * 3125,
+                                 549266, 789312};
 
 static double *signal_of(size_t n, unsigned seed)
 {
@@ -61,7 +64,9 @@ static void test_forward_inverse(void **state)
         fftw_complex *ref = reference(x, n);
         reb__rfft *t = NULL;
         assert_int_equal(reb__rfft_create(&t, n, 2), REB_OK);
-        assert_int_equal(reb__rfft_fourstep(t, NULL, NULL), n >= 262144);
+        size_t n1 = 0, n2 = 0;
+        assert_int_equal(reb__rfft_fourstep(t, &n1, &n2), n >= 262144);
+        if (n == 549266 || n == 789312) assert_true(n2 > 4096); /* the gathered columns */
         memcpy(buf, x, n * sizeof *x);
         reb__rfft_forward(t, buf, 2);
         /* the error of an FFT grows like log n: relative to the largest bin, 1e-13 is some 500 ulp */

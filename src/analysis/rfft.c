@@ -20,6 +20,12 @@
 
 /* Below this length one FFTW plan pair is cheap (milliseconds, < 1 MB) and used as it is. */
 #define REB__FOURSTEP_MIN ((size_t)1 << 18)
+/* Columns longer than this are gathered into a scratch per worker before FFTW transforms them
+ * (REB__COLUMNS_GATHER); shorter ones FFTW transforms where they lie. */
+#define REB__STRIDED_MAX_N2 ((size_t)4096)
+/* Rows of at most this many points take the forward split straight to the amplitudes
+ * (reb__rfft_forward_amplitude); longer ones store the spectrum and read it out in tiles. */
+#define REB__FUSED_AMP_MAX_N1 ((size_t)4096)
 /* Rows per parallel item, and the tile of the transposed amplitude read-out. */
 #define REB__ROWS_PER_ITEM 16
 #define REB__TILE 64
@@ -29,12 +35,15 @@ struct reb__rfft {
     int fourstep;
     fftw_plan r2c, c2r;     /* FFTW path: in place on a (n + 2)-double buffer */
     size_t N1, N2, B;       /* four-step: M = N1 x N2; B columns per block (divides N1) */
-    fftw_plan colf, colb;   /* length N2, B columns in place in the record (stride N1, distance 1) */
+    int gather;             /* columns gathered (N2 > REB__STRIDED_MAX_N2), else transformed in place */
+    fftw_plan colf, colb;   /* length N2, B columns: in place in the record (stride N1, distance 1),
+                               or gathered, interleaved in a scratch (stride B, distance 1) */
     fftw_plan rowf, rowb;   /* length N1, one contiguous row */
     unsigned shift;         /* twiddle tables of W = exp(-2 pi j e / n), e < n: hi[e >> shift] lo[e & mask] */
     size_t mask;
     double *tw_hi, *tw_lo;  /* complex */
     unsigned workers;
+    fftw_complex **scratch; /* gather: [workers] B x N2 each, else NULL */
 };
 
 size_t reb__rfft_buflen(size_t n) { return 2 * (n / 2 + 1); }
@@ -97,6 +106,9 @@ void reb__rfft_destroy(reb__rfft *t)
     for (int i = 0; i < 6; i++)
         if (*p[i]) fftw_destroy_plan(*p[i]);
     reb__fftw_unlock();
+    if (t->scratch)
+        for (unsigned w = 0; w < t->workers; w++) fftw_free(t->scratch[w]);
+    free(t->scratch);
     free(t->tw_hi);
     free(t->tw_lo);
     free(t);
@@ -136,14 +148,26 @@ int reb__rfft_create(reb__rfft **out, size_t n, unsigned threads)
         for (size_t a = 0; a < nhi; a++) reb__cexp_minus((a << s) % n, n, &t->tw_hi[2 * a], &t->tw_hi[2 * a + 1]);
         for (size_t b = 0; b < nlo; b++) reb__cexp_minus(b % n, n, &t->tw_lo[2 * b], &t->tw_lo[2 * b + 1]);
         int n2 = (int)t->N2, n1 = (int)t->N1, B = (int)t->B;
+        /* The columns: B at a time where they lie, FFTW buffering the strided transforms itself (one
+         * copy in and out: measured 1.6-2x faster than gathering them into an interleaved scratch
+         * first, at 2.2-23.6 M points); but columns of more than REB__STRIDED_MAX_N2 points
+         * (records of about 40 min and more at 25 kHz) are gathered, as FFTW's buffered strided
+         * transforms then run 1.5-3x slower (N2 = 5000 .. 8748: B columns of a row are no longer
+         * in cache when FFTW's next batch of them comes). The same bits either way. */
+        t->gather = t->N2 > REB__STRIDED_MAX_N2;
+        if (t->gather) {
+            if (!(t->scratch = calloc(t->workers, sizeof *t->scratch))) goto fail;
+            for (unsigned w = 0; w < t->workers; w++)
+                if (!(t->scratch[w] = fftw_malloc(t->B * t->N2 * sizeof(fftw_complex)))) goto fail;
+        }
         /* planning only (FFTW_ESTIMATE touches no array): never written, so never faulted in */
         fftw_complex *rec = fftw_malloc(M * sizeof *rec);
         if (!rec) goto fail;
+        fftw_complex *cp = t->gather ? t->scratch[0] : rec;
+        const int cs = t->gather ? B : n1;
         reb__fftw_lock();
-        /* B columns where they lie: FFTW buffers the strided transforms itself (one copy in and
-         * out; measured 2x faster than gathering them into an interleaved scratch first) */
-        t->colf = fftw_plan_many_dft(1, &n2, B, rec, NULL, n1, 1, rec, NULL, n1, 1, FFTW_FORWARD, FFTW_ESTIMATE);
-        t->colb = fftw_plan_many_dft(1, &n2, B, rec, NULL, n1, 1, rec, NULL, n1, 1, FFTW_BACKWARD, FFTW_ESTIMATE);
+        t->colf = fftw_plan_many_dft(1, &n2, B, cp, NULL, cs, 1, cp, NULL, cs, 1, FFTW_FORWARD, FFTW_ESTIMATE);
+        t->colb = fftw_plan_many_dft(1, &n2, B, cp, NULL, cs, 1, cp, NULL, cs, 1, FFTW_BACKWARD, FFTW_ESTIMATE);
         t->rowf = fftw_plan_dft_1d(n1, rec, rec, FFTW_FORWARD, FFTW_ESTIMATE);
         t->rowb = fftw_plan_dft_1d(n1, rec, rec, FFTW_BACKWARD, FFTW_ESTIMATE);
         reb__fftw_unlock();
@@ -197,14 +221,23 @@ typedef struct {
     int inverse;
 } reb__fs_job;
 
-/* Columns c0 .. c0 + B - 1 transformed along n2 in place (FFTW buffers them). */
+/* Columns c0 .. c0 + B - 1 transformed along n2: in place (FFTW buffers them), or gathered into
+ * the worker's scratch (interleaved), transformed there and scattered back. */
 static int reb__fs_columns(void *ctx, size_t item, unsigned worker)
 {
-    (void)worker;
     const reb__fs_job *j = ctx;
     const reb__rfft *t = j->t;
+    const fftw_plan plan = j->inverse ? t->colb : t->colf;
     fftw_complex *D = j->D + item * t->B;
-    fftw_execute_dft(j->inverse ? t->colb : t->colf, D, D);
+    if (!t->gather) {
+        fftw_execute_dft(plan, D, D);
+        return REB_OK;
+    }
+    const size_t N1 = t->N1, N2 = t->N2, B = t->B;
+    fftw_complex *S = t->scratch[worker];
+    for (size_t r = 0; r < N2; r++) memcpy(S + B * r, D + N1 * r, B * sizeof *S);
+    fftw_execute_dft(plan, S, S);
+    for (size_t r = 0; r < N2; r++) memcpy(D + N1 * r, S + B * r, B * sizeof *S);
     return REB_OK;
 }
 
@@ -456,7 +489,11 @@ void reb__rfft_forward(reb__rfft *t, double *buf, unsigned threads)
 
 void reb__rfft_forward_amplitude(reb__rfft *t, double *buf, double sum_w, double *amp, unsigned threads)
 {
-    if (!t->fourstep) {
+    /* A row pair writes its amplitudes N2 apart, one cache line per bin, and the next row pair
+     * the neighbouring bins of the same lines: with rows of up to 4096 points those lines stay in
+     * the core's cache (60 s: 12.4 -> 11.1 ms at 2.36 M points; 10 min: equal), beyond they do
+     * not (1 h, N1 = 8100: 1097 -> 1170 ms), and the tiled read-out is used. */
+    if (!t->fourstep || t->N1 > REB__FUSED_AMP_MAX_N1) {
         reb__rfft_forward(t, buf, threads);
         reb__rfft_amplitude(t, buf, sum_w, amp, threads);
         return;

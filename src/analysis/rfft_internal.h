@@ -61,9 +61,9 @@ size_t reb__rfft_unit(reb__rfft *t, double *buf);
 /* amp[k] = c_k |X_k| / sum_w, k = 0 .. n/2, c_k = 1 at DC and (n even) Nyquist, else 2: the
  * one-sided amplitude scaling of spectrum.h. amp (natural order) must not overlap buf. */
 void reb__rfft_amplitude(reb__rfft *t, const double *buf, double sum_w, double *amp, unsigned threads);
-/* reb__rfft_forward then reb__rfft_amplitude, the same bits; the four-step path takes the split
- * straight to the amplitudes (one pass over the spectrum instead of two). buf's contents are then
- * undefined (not the spectrum). */
+/* reb__rfft_forward then reb__rfft_amplitude, the same bits; the four-step path with rows of up to
+ * 4096 points takes the split straight to the amplitudes (one pass over the spectrum instead of
+ * two). buf's contents are then undefined (not the spectrum). */
 void reb__rfft_forward_amplitude(reb__rfft *t, double *buf, double sum_w, double *amp, unsigned threads);
 /* X_k of the spectrum in buf (0 <= k <= n/2). */
 void reb__rfft_bin(const reb__rfft *t, const double *buf, size_t k, double *re, double *im);
