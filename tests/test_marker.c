@@ -184,8 +184,8 @@ static void test_marker_compare_per_sample(void **state)
         assert_int_equal(reb_markers_reconstruct(&rc, speed, N, NULL, t, 200, &m), REB_OK);
         check_compare_per_sample(t, m, order, truth, N, FS);
     }
-    /* midpoints exactly on samples (markers on even samples at 1024 Hz, intervals of 2 to 30
-     * samples, neighbours up to 5 times apart in speed, where the two intervals meeting at a
+    /* midpoints exactly on samples (markers on even samples at 1024 Hz, intervals of 2 to 28
+     * samples, neighbours up to 6 times apart in speed, where the two intervals meeting at a
      * midpoint give different values there): a sample on a midpoint is the interval's that ends
      * there */
     const size_t n2 = 3 * 1024;

@@ -200,6 +200,48 @@ static void test_amplitude(void **state)
 }
 
 /* The decomposition depends on n only: 1 and 2 threads give the same bits. */
+/* The four-step's two column paths, gathered into the scratch and transformed in place, give the
+ * same bits (forward, Hilbert, inverse, fused amplitudes), at every four-step length of the list:
+ * which one a length takes is only a matter of speed. */
+static void test_column_paths_bit_identical(void **state)
+{
+    (void)state;
+    for (size_t li = 0; li < sizeof lengths / sizeof *lengths; li++) {
+        const size_t n = lengths[li], nb = n / 2 + 1;
+        reb__rfft *tg = NULL, *ts = NULL;
+        assert_int_equal(reb__rfft_create_path(&tg, n, 2, 1), REB_OK);
+        assert_int_equal(reb__rfft_create_path(&ts, n, 2, 0), REB_OK);
+        if (!reb__rfft_fourstep(tg, NULL, NULL)) {
+            reb__rfft_destroy(tg);
+            reb__rfft_destroy(ts);
+            continue;
+        }
+        double *x = signal_of(n, (unsigned)li + 17), *bg = reb__rfft_buf_alloc(n), *bs = reb__rfft_buf_alloc(n);
+        double *ag = test_calloc_d(nb), *as = test_calloc_d(nb);
+        memcpy(bg, x, n * sizeof *x);
+        memcpy(bs, x, n * sizeof *x);
+        reb__rfft_forward(tg, bg, 2);
+        reb__rfft_forward(ts, bs, 2);
+        if (memcmp(bg, bs, reb__rfft_buflen(n) * sizeof *bg) != 0) fail_msg("n = %zu: forward paths differ", n);
+        reb__rfft_inverse(tg, bg, 2);
+        reb__rfft_inverse(ts, bs, 2);
+        if (memcmp(bg, bs, n * sizeof *bg) != 0) fail_msg("n = %zu: inverse paths differ", n);
+        reb__rfft_hilbert_transform(tg, bg, 2);
+        reb__rfft_hilbert_transform(ts, bs, 2);
+        if (memcmp(bg, bs, n * sizeof *bg) != 0) fail_msg("n = %zu: Hilbert paths differ", n);
+        reb__rfft_forward_amplitude(tg, bg, 1.0, ag, 2);
+        reb__rfft_forward_amplitude(ts, bs, 1.0, as, 2);
+        if (memcmp(ag, as, nb * sizeof *ag) != 0) fail_msg("n = %zu: amplitude paths differ", n);
+        reb__rfft_destroy(tg);
+        reb__rfft_destroy(ts);
+        reb__rfft_buf_free(bg);
+        reb__rfft_buf_free(bs);
+        free(ag);
+        free(as);
+        free(x);
+    }
+}
+
 static void test_threads_bit_identical(void **state)
 {
     (void)state;
@@ -246,6 +288,7 @@ int main(void)
         cmocka_unit_test(test_hilbert_transform_fused),
         cmocka_unit_test(test_forward_amplitude_fused),
         cmocka_unit_test(test_amplitude),
+        cmocka_unit_test(test_column_paths_bit_identical),
         cmocka_unit_test(test_threads_bit_identical),
         cmocka_unit_test(test_invalid),
     };

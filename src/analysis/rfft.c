@@ -21,7 +21,7 @@
 /* Below this length one FFTW plan pair is cheap (milliseconds, < 1 MB) and used as it is. */
 #define REB__FOURSTEP_MIN ((size_t)1 << 18)
 /* Columns longer than this are gathered into a scratch per worker before FFTW transforms them
- * (REB__COLUMNS_GATHER); shorter ones FFTW transforms where they lie. */
+ * (reb__rfft.gather); shorter ones FFTW transforms where they lie. */
 #define REB__STRIDED_MAX_N2 ((size_t)4096)
 /* Rows of at most this many points take the forward split straight to the amplitudes
  * (reb__rfft_forward_amplitude); longer ones store the spectrum and read it out in tiles. */
@@ -114,7 +114,9 @@ void reb__rfft_destroy(reb__rfft *t)
     free(t);
 }
 
-int reb__rfft_create(reb__rfft **out, size_t n, unsigned threads)
+int reb__rfft_create(reb__rfft **out, size_t n, unsigned threads) { return reb__rfft_create_path(out, n, threads, -1); }
+
+int reb__rfft_create_path(reb__rfft **out, size_t n, unsigned threads, int gather)
 {
     assert(out);
     *out = NULL;
@@ -154,7 +156,7 @@ int reb__rfft_create(reb__rfft **out, size_t n, unsigned threads)
          * (records of about 40 min and more at 25 kHz) are gathered, as FFTW's buffered strided
          * transforms then run 1.5-3x slower (N2 = 5000 .. 8748: B columns of a row are no longer
          * in cache when FFTW's next batch of them comes). The same bits either way. */
-        t->gather = t->N2 > REB__STRIDED_MAX_N2;
+        t->gather = gather < 0 ? t->N2 > REB__STRIDED_MAX_N2 : gather;
         if (t->gather) {
             if (!(t->scratch = calloc(t->workers, sizeof *t->scratch))) goto fail;
             for (unsigned w = 0; w < t->workers; w++)

@@ -12,9 +12,10 @@
  * do not share them, and a 2-thread FFTW plan is not always bit-identical to the 1-thread one. For
  * a large even n with n/2 = N1 x N2 (both near sqrt(n/2)) the engine runs the n/2-point complex DFT
  * of z_m = x_2m + j x_2m+1 as the four-step algorithm (Bailey 1990): N1 FFTW transforms of length
- * N2 over the columns (strided, in place: FFTW buffers them), the twiddle factors W^(n1 k2) (applied
- * to each row while it is in cache), N2 transforms of length N1 over the rows, and the O(n) split
- * between the complex and the real spectrum. FFTW does every butterfly; its plans
+ * N2 over the columns (strided, in place: FFTW buffers them; columns of more than 4096 points are
+ * first gathered into a scratch per worker, where FFTW's buffering is slower), the twiddle factors
+ * W^(n1 k2) (applied to each row while it is in cache), N2 transforms of length N1 over the rows,
+ * and the O(n) split between the complex and the real spectrum. FFTW does every butterfly; its plans
  * are of length ~sqrt(n) (milliseconds, kilobytes), the twiddles come from two tables of ~sqrt(n)
  * entries (W = hi[e >> s] lo[e & (L-1)], accurate to a few ulp), and the work splits into
  * independent columns and rows: the same result at any thread count, bit for bit, because the
@@ -40,6 +41,9 @@ void reb__rfft_buf_free(double *b);
 /* Plan the transforms of length n (2 <= n <= INT_MAX for the FFTW path) for up to `threads`
  * workers. Returns REB_OK, REB_EINVAL, REB_ENOMEM, REB_EINTERNAL. */
 int reb__rfft_create(reb__rfft **out, size_t n, unsigned threads);
+/* Tests: reb__rfft_create with the four-step's columns gathered (gather = 1) or transformed in place
+ * (0) whatever their length; -1 chooses by length, as reb__rfft_create. The same bits either way. */
+int reb__rfft_create_path(reb__rfft **out, size_t n, unsigned threads, int gather);
 void reb__rfft_destroy(reb__rfft *t);
 size_t reb__rfft_n(const reb__rfft *t);
 /* 1 when the four-step path is used (then *n1, *n2 its factors, may be NULL). */
