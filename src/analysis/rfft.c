@@ -387,93 +387,76 @@ static inline void reb__split_pair_amp(const reb__rfft *t, fftw_complex *D, size
     if (pm != pk) amp[t->M - k] = reb__amp_of(q.mr, q.mi, c);
 }
 
-#define REB__SPLIT_HILBERT 2 /* reb__split_job.inverse: forward, -j, inverse in one pass */
+/* What a pass over the row pairs does with each pair (reb__split_job.mode). */
+enum {
+    REB__SPLIT_FWD,     /* the forward split, stored */
+    REB__SPLIT_INV,     /* the inverse split, stored */
+    REB__SPLIT_HILBERT, /* forward, -j, inverse in one pass (reb__split_pair_hilbert) */
+    REB__SPLIT_AMP      /* forward, to the amplitudes (reb__split_pair_amp); the spectrum not stored */
+};
 
 typedef struct {
     reb__rfft *t;
     fftw_complex *D;
-    int inverse; /* 0 forward, 1 inverse, REB__SPLIT_HILBERT */
+    int mode;
+    double *amp;    /* REB__SPLIT_AMP: the one-sided amplitudes, natural order */
+    double s1, s2;  /* REB__SPLIT_AMP: 1 / sum_w at DC and Nyquist, 2 / sum_w elsewhere */
 } reb__split_job;
+
+static inline void reb__split_one(const reb__split_job *j, size_t k, size_t pk, size_t pm)
+{
+    switch (j->mode) {
+    case REB__SPLIT_HILBERT: reb__split_pair_hilbert(j->t, j->D, k, pk, pm); break;
+    case REB__SPLIT_AMP: reb__split_pair_amp(j->t, j->D, k, pk, pm, j->s2, j->amp); break;
+    default: reb__split_pair(j->t, j->D, k, pk, pm, j->mode == REB__SPLIT_INV);
+    }
+}
 
 /* Row pair (r, N2 - r) for item r in 1 .. floor(N2/2); row 0 (item 0) pairs with itself. */
 static int reb__split_rows(void *ctx, size_t r, unsigned worker)
 {
     (void)worker;
     const reb__split_job *j = ctx;
-    reb__rfft *t = j->t;
+    const reb__rfft *t = j->t;
     const size_t N1 = t->N1, N2 = t->N2, M = t->M;
     fftw_complex *D = j->D;
-    if (r == 0) {
-        /* k = k1 N2 (row 0): partner M - k = (N1 - k1) N2 at position N1 - k1 */
-        for (size_t k1 = 1; k1 <= N1 / 2; k1++)
-            if (j->inverse == REB__SPLIT_HILBERT) reb__split_pair_hilbert(t, D, k1 * N2, k1, N1 - k1);
-            else reb__split_pair(t, D, k1 * N2, k1, N1 - k1, j->inverse);
-        /* k = 0 with the Nyquist bin in the extra slot M; the Hilbert transform zeroes both, and the
-         * inverse split of two zeros gives DC 0 + 0, 0 - 0 */
-        if (j->inverse == REB__SPLIT_HILBERT) {
-            D[0][0] = D[0][1] = D[M][0] = D[M][1] = 0.0;
-            return REB_OK;
-        }
-        double zr = D[0][0], zi = D[0][1];
-        if (!j->inverse) {
-            D[0][0] = zr + zi;
-            D[0][1] = 0.0;
-            D[M][0] = zr - zi;
-            D[M][1] = 0.0;
-        } else {
-            double a = zr, b = D[M][0]; /* the imaginary parts of DC and Nyquist are ignored, as c2r */
-            D[0][0] = a + b;
-            D[0][1] = a - b;
-        }
+    if (r > 0) {
+        /* k = k1 N2 + r: partner (N1 - 1 - k1) N2 + (N2 - r) */
+        const size_t rp = N2 - r;
+        const size_t k1_end = rp == r ? (N1 + 1) / 2 : N1; /* a row paired with itself: each pair once */
+        for (size_t k1 = 0; k1 < k1_end; k1++) reb__split_one(j, k1 * N2 + r, k1 + N1 * r, (N1 - 1 - k1) + N1 * rp);
         return REB_OK;
     }
-    /* k = k1 N2 + r: partner (N1 - 1 - k1) N2 + (N2 - r) */
-    const size_t rp = N2 - r;
-    const size_t k1_end = rp == r ? (N1 + 1) / 2 : N1; /* a row paired with itself: each pair once */
-    if (j->inverse == REB__SPLIT_HILBERT)
-        for (size_t k1 = 0; k1 < k1_end; k1++)
-            reb__split_pair_hilbert(t, D, k1 * N2 + r, k1 + N1 * r, (N1 - 1 - k1) + N1 * rp);
-    else
-        for (size_t k1 = 0; k1 < k1_end; k1++) {
-            size_t k = k1 * N2 + r;
-            reb__split_pair(t, D, k, k1 + N1 * r, (N1 - 1 - k1) + N1 * rp, j->inverse);
-        }
-    (void)M;
-    return REB_OK;
-}
-
-typedef struct {
-    const reb__rfft *t;
-    fftw_complex *D; /* read only */
-    double *amp;
-    double s1, s2; /* 1 / sum_w at DC and Nyquist, 2 / sum_w elsewhere */
-} reb__split_amp_job;
-
-/* Row pair (r, N2 - r) as reb__split_rows forward, to the amplitudes. */
-static int reb__split_amp_rows(void *ctx, size_t r, unsigned worker)
-{
-    (void)worker;
-    const reb__split_amp_job *j = ctx;
-    const reb__rfft *t = j->t;
-    const size_t N1 = t->N1, N2 = t->N2;
-    fftw_complex *D = j->D;
-    if (r == 0) {
-        for (size_t k1 = 1; k1 <= N1 / 2; k1++) reb__split_pair_amp(t, D, k1 * N2, k1, N1 - k1, j->s2, j->amp);
-        const double zr = D[0][0], zi = D[0][1];
+    /* k = k1 N2 (row 0): partner M - k = (N1 - k1) N2 at position N1 - k1 */
+    for (size_t k1 = 1; k1 <= N1 / 2; k1++) reb__split_one(j, k1 * N2, k1, N1 - k1);
+    /* k = 0 with the Nyquist bin in the extra slot M */
+    const double zr = D[0][0], zi = D[0][1];
+    switch (j->mode) {
+    case REB__SPLIT_FWD:
+        D[0][0] = zr + zi;
+        D[0][1] = 0.0;
+        D[M][0] = zr - zi;
+        D[M][1] = 0.0;
+        break;
+    case REB__SPLIT_INV: { /* the imaginary parts of DC and Nyquist are ignored, as c2r */
+        const double b = D[M][0];
+        D[0][0] = zr + b;
+        D[0][1] = zr - b;
+        break;
+    }
+    case REB__SPLIT_HILBERT: /* zeroes both; the inverse split of two zeros gives DC 0 + 0, 0 - 0 */
+        D[0][0] = D[0][1] = D[M][0] = D[M][1] = 0.0;
+        break;
+    default: /* REB__SPLIT_AMP */
         j->amp[0] = reb__amp_of(zr + zi, 0.0, j->s1);
-        j->amp[t->M] = reb__amp_of(zr - zi, 0.0, j->s1);
-        return REB_OK;
+        j->amp[M] = reb__amp_of(zr - zi, 0.0, j->s1);
     }
-    const size_t rp = N2 - r, k1_end = rp == r ? (N1 + 1) / 2 : N1;
-    for (size_t k1 = 0; k1 < k1_end; k1++)
-        reb__split_pair_amp(t, D, k1 * N2 + r, k1 + N1 * r, (N1 - 1 - k1) + N1 * rp, j->s2, j->amp);
     return REB_OK;
 }
 
-static void reb__split(reb__rfft *t, fftw_complex *D, int inverse, unsigned threads)
+static void reb__split(const reb__split_job *j, unsigned threads)
 {
-    reb__split_job j = {t, D, inverse};
-    (void)reb__par_for(threads, t->N2 / 2 + 1, reb__split_rows, &j);
+    (void)reb__par_for(threads, j->t->N2 / 2 + 1, reb__split_rows, (void *)j);
 }
 
 void reb__rfft_forward(reb__rfft *t, double *buf, unsigned threads)
@@ -486,7 +469,7 @@ void reb__rfft_forward(reb__rfft *t, double *buf, unsigned threads)
     reb__fs_job j = {t, (fftw_complex *)buf, 0};
     (void)reb__par_for(threads, t->N1 / t->B, reb__fs_columns, &j);
     (void)reb__par_for(threads, reb__row_items(t), reb__fs_rows, &j);
-    reb__split(t, j.D, 0, threads);
+    reb__split(&(reb__split_job){t, j.D, REB__SPLIT_FWD, NULL, 0.0, 0.0}, threads);
 }
 
 void reb__rfft_forward_amplitude(reb__rfft *t, double *buf, double sum_w, double *amp, unsigned threads)
@@ -505,8 +488,7 @@ void reb__rfft_forward_amplitude(reb__rfft *t, double *buf, double sum_w, double
     (void)reb__par_for(threads, t->N1 / t->B, reb__fs_columns, &j);
     (void)reb__par_for(threads, reb__row_items(t), reb__fs_rows, &j);
     /* the factors as reb__rfft_amplitude: (1 or 2) / sum_w */
-    reb__split_amp_job a = {t, j.D, amp, 1.0 / sum_w, 2.0 / sum_w};
-    (void)reb__par_for(threads, t->N2 / 2 + 1, reb__split_amp_rows, &a);
+    reb__split(&(reb__split_job){t, j.D, REB__SPLIT_AMP, amp, 1.0 / sum_w, 2.0 / sum_w}, threads);
 }
 
 void reb__rfft_inverse(reb__rfft *t, double *buf, unsigned threads)
@@ -517,7 +499,7 @@ void reb__rfft_inverse(reb__rfft *t, double *buf, unsigned threads)
     }
     if (threads > t->workers) threads = t->workers;
     reb__fs_job j = {t, (fftw_complex *)buf, 1};
-    reb__split(t, j.D, 1, threads);
+    reb__split(&(reb__split_job){t, j.D, REB__SPLIT_INV, NULL, 0.0, 0.0}, threads);
     (void)reb__par_for(threads, reb__row_items(t), reb__fs_rows, &j);
     (void)reb__par_for(threads, t->N1 / t->B, reb__fs_columns, &j);
 }
@@ -534,7 +516,7 @@ void reb__rfft_hilbert_transform(reb__rfft *t, double *buf, unsigned threads)
     reb__fs_job f = {t, (fftw_complex *)buf, 0}, b = {t, (fftw_complex *)buf, 1};
     (void)reb__par_for(threads, t->N1 / t->B, reb__fs_columns, &f);
     (void)reb__par_for(threads, reb__row_items(t), reb__fs_rows, &f);
-    reb__split(t, f.D, REB__SPLIT_HILBERT, threads);
+    reb__split(&(reb__split_job){t, f.D, REB__SPLIT_HILBERT, NULL, 0.0, 0.0}, threads);
     (void)reb__par_for(threads, reb__row_items(t), reb__fs_rows, &b);
     (void)reb__par_for(threads, t->N1 / t->B, reb__fs_columns, &b);
 }
